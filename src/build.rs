@@ -1,0 +1,330 @@
+//! Building linear quadtrees: the point (PR) quadtree and the quadtree of a polygon set.
+//!
+//! Both builds follow one pattern: find the squares that must be split (the *internal*
+//! nodes), and fill the Morton-order gaps between them with the coarsest quadrants that fit
+//! ([`fill_gap`]). A gap quadrant's parent always reaches a split square, so it is exactly a
+//! leaf of the recursive definition.
+
+use rayon::prelude::*;
+
+use crate::error::Error;
+use crate::geom::{steps, Layout};
+use crate::key::{fill_gap, Key, MAX_LEVEL};
+use crate::tree::{point_cell, LinearTree};
+
+/// The book's point quadtree: split while a square holds more than one point.
+///
+/// Points on a splitting line go west / south (SPEC). Each leaf holds at most one point.
+///
+/// ```
+/// use mortonmesh::PointTree;
+/// let pts = [[0.5, 0.5], [3.0, 3.5], [3.5, 3.0]];
+/// let t = PointTree::new(2, &pts).unwrap(); // Q = [0,4]²
+/// assert_eq!(t.tree().len(), 7);
+/// let i = t.tree().locate_point(3.0, 3.5).unwrap();
+/// assert_eq!(t.point_of_leaf(i), Some(1));
+/// assert_eq!(t.range(2.0, 2.0, 4.0, 4.0), vec![1, 2]);
+/// ```
+#[derive(Clone, Debug)]
+pub struct PointTree {
+    tree: LinearTree,
+    /// The points' cells, in key order, with their input index.
+    cells: Vec<(Key, u32)>,
+    points: Vec<[f64; 2]>,
+}
+
+impl PointTree {
+    /// Builds the quadtree of `points` in Q = [0, 2^size_log2]².
+    ///
+    /// Errors: a point outside Q or not finite; two points equal or too close for the deepest
+    /// level ([`MAX_LEVEL`]) to separate.
+    pub fn new(size_log2: u32, points: &[[f64; 2]]) -> Result<PointTree, Error> {
+        LinearTree::root(size_log2)?;
+        let u = (1u64 << size_log2) as f64;
+        if points.len() > u32::MAX as usize {
+            return Err(Error::InvalidTree("more than 2^32 - 1 points".into()));
+        }
+        let mut cells = points
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| {
+                point_cell(p[0], p[1], size_log2)
+                    .map(|c| (c, i as u32))
+                    .ok_or(Error::PointOutside {
+                        index: i,
+                        x: p[0],
+                        y: p[1],
+                        size: u,
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        cells.par_sort_unstable();
+        if let Some(w) = cells.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(Error::InseparablePoints {
+                a: w[0].1.min(w[1].1) as usize,
+                b: w[0].1.max(w[1].1) as usize,
+            });
+        }
+        let leaves = point_leaves(&cells);
+        Ok(PointTree {
+            tree: LinearTree::from_sorted_unchecked(size_log2, leaves),
+            cells,
+            points: points.to_vec(),
+        })
+    }
+
+    /// The linear quadtree.
+    pub fn tree(&self) -> &LinearTree {
+        &self.tree
+    }
+
+    /// The points, in input order.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
+    }
+
+    /// The input index of the point in leaf `leaf`, if it holds one.
+    pub fn point_of_leaf(&self, leaf: usize) -> Option<usize> {
+        let k = self.tree.leaves()[leaf];
+        let i = self.cells.partition_point(|c| c.0 < k.first_cell());
+        self.cells
+            .get(i)
+            .filter(|c| c.0 <= k.last_cell())
+            .map(|c| c.1 as usize)
+    }
+
+    /// The input indices of the points in the closed rectangle `[x0,x1] × [y0,y1]`, ascending.
+    ///
+    /// Walks the implicit quadtree over the key-sorted points: a quadrant wholly inside the
+    /// rectangle reports its key range at once, one wholly outside is skipped.
+    pub fn range(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        let h = (1u64 << self.tree.size_log2()) as f64 / (1u64 << MAX_LEVEL) as f64;
+        let mut stack = vec![(Key::ROOT, 0usize, self.cells.len())];
+        while let Some((q, lo, hi)) = stack.pop() {
+            if lo == hi {
+                continue;
+            }
+            let (qx0, qy0) = (q.x() as f64 * h, q.y() as f64 * h);
+            let (qx1, qy1) = (qx0 + q.side() as f64 * h, qy0 + q.side() as f64 * h);
+            if qx1 < x0 || qx0 > x1 || qy1 < y0 || qy0 > y1 {
+                continue;
+            }
+            if qx0 >= x0 && qx1 <= x1 && qy0 >= y0 && qy1 <= y1 {
+                out.extend(self.cells[lo..hi].iter().map(|c| c.1 as usize));
+                continue;
+            }
+            if hi - lo == 1 || q.level() == MAX_LEVEL {
+                for c in &self.cells[lo..hi] {
+                    let p = self.points[c.1 as usize];
+                    if p[0] >= x0 && p[0] <= x1 && p[1] >= y0 && p[1] <= y1 {
+                        out.push(c.1 as usize);
+                    }
+                }
+                continue;
+            }
+            let mut start = lo;
+            for ch in q.children().into_iter().flatten() {
+                let end = start + self.cells[start..hi].partition_point(|c| c.0 <= ch.last_cell());
+                stack.push((ch, start, end));
+                start = end;
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+}
+
+/// Leaves of the PR quadtree of distinct, sorted finest cells.
+fn point_leaves(cells: &[(Key, u32)]) -> Vec<Key> {
+    if cells.len() <= 1 {
+        return vec![Key::ROOT];
+    }
+    // Level of the deepest common ancestor of two distinct cells.
+    let lca = |a: Key, b: Key| {
+        let z = (a.morton() ^ b.morton()).leading_zeros() - (64 - 2 * MAX_LEVEL);
+        z / 2
+    };
+    let n = cells.len();
+    let mut out = Vec::with_capacity(4 * n);
+    let mut prev: Option<Key> = None;
+    for i in 0..n {
+        let c = cells[i].0;
+        let left = if i > 0 { lca(cells[i - 1].0, c) } else { 0 };
+        let right = if i + 1 < n { lca(c, cells[i + 1].0) } else { 0 };
+        let leaf = c.ancestor_unchecked(left.max(right) + 1);
+        fill_gap(prev, Some(leaf.first_cell()), &mut out);
+        out.push(leaf);
+        prev = Some(leaf.last_cell());
+    }
+    fill_gap(prev, None, &mut out);
+    out
+}
+
+/// The side-2 blocks (level D-1) whose closed squares meet the boundary of a layout: exactly
+/// the squares of side 2 that the book's build splits. Sorted, without duplicates.
+pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
+    let d = layout.size_log2();
+    if d == 0 {
+        return Vec::new();
+    }
+    let nb = 1i64 << (d - 1); // blocks per axis
+    let shift = MAX_LEVEL - d;
+    let key =
+        |bx: i64, by: i64| Key::from_xy((bx as u32 * 2) << shift, (by as u32 * 2) << shift, d - 1);
+    // The block indices along one axis whose closed span [2b, 2b+2] contains coordinate v.
+    let span = |v: i64| {
+        let lo = if v % 2 == 0 { v / 2 - 1 } else { v / 2 };
+        (lo.max(0), (v / 2).min(nb - 1))
+    };
+    let edges: Vec<_> = layout.edges().collect();
+    let mut blocks: Vec<Key> = edges
+        .par_iter()
+        .with_min_len(64)
+        .fold(Vec::new, |mut out, e| {
+            let (st, n) = steps(e.a, e.b);
+            if st[0] == 0 || st[1] == 0 {
+                // Axis-parallel: one rectangle of blocks.
+                let (xl, _) = span(e.a[0].min(e.b[0]));
+                let (_, xh) = span(e.a[0].max(e.b[0]));
+                let (yl, _) = span(e.a[1].min(e.b[1]));
+                let (_, yh) = span(e.a[1].max(e.b[1]));
+                for by in yl..=yh {
+                    for bx in xl..=xh {
+                        out.push(key(bx, by));
+                    }
+                }
+            } else {
+                // Diagonal: the blocks around each lattice point on it.
+                for t in 0..=n {
+                    let (px, py) = (e.a[0] + t * st[0], e.a[1] + t * st[1]);
+                    let (xl, xh) = span(px);
+                    let (yl, yh) = span(py);
+                    for by in yl..=yh {
+                        for bx in xl..=xh {
+                            out.push(key(bx, by));
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .reduce(Vec::new, |mut a, mut b| {
+            if a.len() < b.len() {
+                std::mem::swap(&mut a, &mut b);
+            }
+            a.extend_from_slice(&b);
+            a
+        });
+    blocks.par_sort_unstable();
+    blocks.dedup();
+    blocks
+}
+
+impl LinearTree {
+    /// The quadtree of a polygon set (the mesh's quadtree): a square is split while its side is
+    /// larger than one grid unit and its closed square meets the boundary of some polygon.
+    ///
+    /// Runs in O(p(S) log p(S)): every edge marks the side-2 blocks it touches (a handful per
+    /// unit of length), and the leaves are the children of those blocks plus the coarsest
+    /// quadrants between them. No edge is tested against any square.
+    ///
+    /// ```
+    /// use mortonmesh::{Feature, Layout, LinearTree, Polygon};
+    /// let pad = Feature { name: "pad".into(), material: 1, polygons: vec![Polygon::rect(1, 1, 3, 2)] };
+    /// let layout = Layout::new(3, vec![pad]).unwrap();
+    /// let t = LinearTree::from_layout(&layout);
+    /// assert!(t.validate().is_ok());
+    /// assert_eq!(t.depth(), 3);
+    /// ```
+    pub fn from_layout(layout: &Layout) -> LinearTree {
+        let d = layout.size_log2();
+        let blocks = split_blocks(layout);
+        if blocks.is_empty() {
+            return LinearTree::from_sorted_unchecked(d, vec![Key::ROOT]);
+        }
+        const CHUNK: usize = 1 << 12;
+        let parts: Vec<Vec<Key>> = blocks
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(ci, ch)| {
+                let mut out = Vec::with_capacity(ch.len() * 8);
+                let mut prev = (ci > 0).then(|| blocks[ci * CHUNK - 1].last_cell());
+                for b in ch {
+                    fill_gap(prev, Some(b.first_cell()), &mut out);
+                    out.extend([0, 1, 2, 3].map(|i| b.child_unchecked(i)));
+                    prev = Some(b.last_cell());
+                }
+                if (ci + 1) * CHUNK >= blocks.len() {
+                    fill_gap(prev, None, &mut out);
+                }
+                out
+            })
+            .collect();
+        LinearTree::from_sorted_unchecked(d, parts.concat())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::{Feature, Polygon};
+
+    #[test]
+    fn empty_and_single_point() {
+        assert_eq!(
+            PointTree::new(3, &[]).unwrap().tree().leaves(),
+            &[Key::ROOT]
+        );
+        let t = PointTree::new(3, &[[1.0, 2.0]]).unwrap();
+        assert_eq!(t.tree().leaves(), &[Key::ROOT]);
+        assert_eq!(t.point_of_leaf(0), Some(0));
+    }
+
+    #[test]
+    fn point_errors() {
+        assert!(matches!(
+            PointTree::new(1, &[[0.0, 0.0], [3.0, 0.0]]),
+            Err(Error::PointOutside { index: 1, .. })
+        ));
+        assert!(matches!(
+            PointTree::new(1, &[[0.5, 0.5], [1.0, 1.0], [0.5, 0.5]]),
+            Err(Error::InseparablePoints { a: 0, b: 2 })
+        ));
+        // Closer than 2^-29 of the side: inseparable too.
+        assert!(matches!(
+            PointTree::new(0, &[[0.3, 0.5], [0.3 + 1e-12, 0.5]]),
+            Err(Error::InseparablePoints { .. })
+        ));
+    }
+
+    #[test]
+    fn points_on_split_lines() {
+        // (2,2) is on both root split lines of [0,4]²: it goes SW, (2.5, 2.5) goes NE.
+        let t = PointTree::new(2, &[[2.0, 2.0], [2.5, 2.5]]).unwrap();
+        assert_eq!(t.tree().leaves(), &Key::ROOT.children().unwrap());
+        assert_eq!(t.point_of_leaf(0), Some(0));
+        assert_eq!(t.point_of_leaf(3), Some(1));
+    }
+
+    #[test]
+    fn polygon_equal_to_q_and_unit_domain() {
+        let f = |p| Feature {
+            name: String::new(),
+            material: 1,
+            polygons: vec![p],
+        };
+        // U = 1: nothing can be split.
+        let l = Layout::new(0, vec![f(Polygon::rect(0, 0, 1, 1))]).unwrap();
+        assert_eq!(LinearTree::from_layout(&l).leaves(), &[Key::ROOT]);
+        // A polygon equal to Q splits exactly the squares along the border.
+        let l = Layout::new(3, vec![f(Polygon::rect(0, 0, 8, 8))]).unwrap();
+        let t = LinearTree::from_layout(&l);
+        t.validate().unwrap();
+        // The four level-1 squares each touch the border, as do their border children...
+        // 28 unit squares line the border, 4 of the level-2 centre squares stay whole.
+        let units = t.leaves().iter().filter(|k| k.level() == 3).count();
+        assert_eq!(units, 48);
+        assert_eq!(t.len(), 48 + 4);
+    }
+}
