@@ -20,7 +20,7 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
-use crate::tree::LinearTree;
+use crate::tree::{gallop, LinearTree};
 
 /// Which neighbours the 2:1 condition covers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -37,69 +37,109 @@ pub enum Balance {
 pub struct BalanceStats {
     /// Internal nodes of the balanced tree.
     pub internal_nodes: usize,
-    /// Largest number of candidate keys generated for one level.
+    /// Largest number of internal nodes one level added beyond the input tree's own.
     pub peak_candidates: usize,
     /// Peak bytes of transient buffers (internal-node sets, candidates), excluding input and output.
     pub peak_transient_bytes: usize,
 }
 
-/// Parent-level neighbours of `p`'s parent on `p`'s outer sides: what `p`'s non-sibling
-/// neighbours need to exist.
+/// Directions (as bits of a mask) in which the parent of a child at Morton position `c` must
+/// have its neighbours exist: the sides (and corner) of the parent that the child touches.
 #[inline]
-fn outward(p: Key, kind: Balance, out: &mut impl Extend<Key>) {
-    let parent = p.parent_unchecked();
-    let c = p.child_index();
-    let xd = if c & 1 == 0 { Dir::W } else { Dir::E };
-    let yd = if c & 2 == 0 { Dir::S } else { Dir::N };
-    out.extend(parent.neighbour(xd));
-    out.extend(parent.neighbour(yd));
-    if kind == Balance::Corner {
-        let dd = match (xd, yd) {
-            (Dir::W, Dir::S) => Dir::SW,
-            (Dir::E, Dir::S) => Dir::SE,
-            (Dir::W, Dir::N) => Dir::NW,
-            _ => Dir::NE,
-        };
-        out.extend(parent.neighbour(dd));
-    }
+const fn outward_mask(c: u32, kind: Balance) -> u8 {
+    let x = if c & 1 == 0 { 0 } else { 1 }; // W or E
+    let y = if c & 2 == 0 { 2 } else { 3 }; // S or N
+    let corner = match kind {
+        Balance::Edge => 0,
+        Balance::Corner => 1 << (4 + c), // SW, SE, NW, NE
+    };
+    (1 << x) | (1 << y) | corner
 }
 
-/// Union of sorted, duplicate-free slices, sorted and duplicate-free.
-fn merge_union(a: &[Key], b: &[Key], c: &[Key]) -> Vec<Key> {
-    let mut out = Vec::with_capacity(a.len().max(b.len()).max(c.len()) + c.len() / 2);
-    let (mut i, mut j, mut k) = (0, 0, 0);
-    loop {
-        let x = a.get(i).copied();
-        let y = b.get(j).copied();
-        let z = c.get(k).copied();
-        let m = match [x, y, z].into_iter().flatten().min() {
-            Some(m) => m,
-            None => break,
-        };
-        out.push(m);
-        i += (x == Some(m)) as usize;
-        j += (y == Some(m)) as usize;
-        k += (z == Some(m)) as usize;
+/// The directions of the bits of [`outward_mask`].
+const MASK_DIRS: [Dir; 8] = [
+    Dir::W,
+    Dir::E,
+    Dir::S,
+    Dir::N,
+    Dir::SW,
+    Dir::SE,
+    Dir::NW,
+    Dir::NE,
+];
+
+/// Union of two sorted, duplicate-free slices.
+fn union(a: &[Key], b: &[Key]) -> Vec<Key> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let (x, y) = (a[i], b[j]);
+        out.push(x.min(y));
+        i += (x <= y) as usize;
+        j += (y <= x) as usize;
     }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
     out
 }
 
-/// Parents of a sorted key slice (all at one level ≥ 1), duplicates removed.
-fn parents(keys: &[Key]) -> Vec<Key> {
-    let mut out: Vec<Key> = Vec::with_capacity(keys.len() / 2 + 1);
+/// The distinct parents of a sorted key slice (all at one level ≥ 1), each with the mask of
+/// directions its present children need.
+fn parents_with_masks(keys: &[Key], kind: Balance) -> (Vec<Key>, Vec<u8>) {
+    let mut ps: Vec<Key> = Vec::with_capacity(keys.len() / 2 + 1);
+    let mut masks: Vec<u8> = Vec::with_capacity(keys.len() / 2 + 1);
     for k in keys {
         let p = k.parent_unchecked();
-        if out.last() != Some(&p) {
-            out.push(p);
+        let m = outward_mask(k.child_index(), kind);
+        if ps.last() == Some(&p) {
+            *masks.last_mut().expect("pushed with ps") |= m;
+        } else {
+            ps.push(p);
+            masks.push(m);
         }
     }
-    out
+    (ps, masks)
+}
+
+/// The neighbours that `ps` (with their direction masks) need and that `existing` lacks,
+/// sorted and without duplicates. `ps` ⊆ `existing`, both sorted.
+fn missing_neighbours(ps: &[Key], masks: &[u8], existing: &[Key]) -> Vec<Key> {
+    const CHUNK: usize = 1 << 12;
+    let mut new: Vec<Key> = ps
+        .par_chunks(CHUNK)
+        .zip(masks.par_chunks(CHUNK))
+        .flat_map_iter(|(ps, masks)| {
+            let mut out = Vec::new();
+            let mut cur = existing.partition_point(|&k| k < ps[0]);
+            for (&p, &mask) in ps.iter().zip(masks) {
+                while existing[cur] < p {
+                    cur += 1;
+                }
+                for (bit, &d) in MASK_DIRS.iter().enumerate() {
+                    if mask & (1 << bit) == 0 {
+                        continue;
+                    }
+                    if let Some(n) = p.neighbour(d) {
+                        // The neighbour is near p in Morton order: gallop from p's position.
+                        let found = n >= existing[0] && existing[gallop(existing, cur, n)] == n;
+                        if !found {
+                            out.push(n);
+                        }
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    new.par_sort_unstable();
+    new.dedup();
+    new
 }
 
 /// The internal-node sets of the balanced tree, `sets[m]` sorted, for levels `0..depth`.
 fn internal_sets(tree: &LinearTree, kind: Balance, stats: &mut BalanceStats) -> Vec<Vec<Key>> {
     let depth = tree.depth() as usize;
-    // parents of the leaves, bucketed by the parents' level (sorted: leaves are).
+    // Parents of the leaves, bucketed by the parents' level (sorted, as the leaves are).
     let mut from_leaves: Vec<Vec<Key>> = vec![Vec::new(); depth];
     for &k in tree.leaves() {
         let l = k.level() as usize;
@@ -115,34 +155,27 @@ fn internal_sets(tree: &LinearTree, kind: Balance, stats: &mut BalanceStats) -> 
     // Keys held in from_leaves and sets, for the transient-memory report.
     let mut held = from_leaves.iter().map(|v| v.len()).sum::<usize>();
     for m in (0..depth).rev() {
+        let leaves = std::mem::take(&mut from_leaves[m]);
+        held -= leaves.len();
         let set = if m + 1 == depth {
-            std::mem::take(&mut from_leaves[m])
+            leaves
         } else {
-            let below = &sets[m + 1];
-            let mut cand: Vec<Key> = if m == 0 {
+            let (ps, masks) = parents_with_masks(&sets[m + 1], kind);
+            let existing = union(&leaves, &ps);
+            let new = if m == 0 {
                 Vec::new()
             } else {
-                below
-                    .par_iter()
-                    .with_min_len(1 << 12)
-                    .fold(Vec::new, |mut v, &p| {
-                        outward(p, kind, &mut v);
-                        v
-                    })
-                    .flatten_iter()
-                    .collect()
+                missing_neighbours(&ps, &masks, &existing)
             };
-            cand.par_sort_unstable();
-            cand.dedup();
-            let ps = parents(below);
-            let leaves = std::mem::take(&mut from_leaves[m]);
-            let merged = merge_union(&leaves, &ps, &cand);
-            // Peak: everything held, plus this level's candidates, parents and merge output.
-            let transient = 8 * (held + cand.capacity() + ps.len() + merged.capacity());
+            let transient =
+                8 * (held + leaves.len() + existing.capacity() + 2 * new.capacity()) + 9 * ps.len();
             stats.peak_transient_bytes = stats.peak_transient_bytes.max(transient);
-            stats.peak_candidates = stats.peak_candidates.max(cand.len());
-            held -= leaves.len();
-            merged
+            stats.peak_candidates = stats.peak_candidates.max(new.len());
+            if new.is_empty() {
+                existing
+            } else {
+                union(&existing, &new)
+            }
         };
         held += set.len();
         sets[m] = set;
@@ -258,8 +291,13 @@ impl LinearTree {
         if self.depth() <= 1 {
             return (self.clone(), stats);
         }
+        let t0 = std::time::Instant::now();
         let sets = internal_sets(self, kind, &mut stats);
+        let t1 = t0.elapsed();
         let leaves = leaves_from_sets(&sets);
+        if std::env::var("MM_TIME").is_ok() {
+            eprintln!("sets {:?} emit {:?}", t1, t0.elapsed() - t1);
+        }
         (
             LinearTree::from_sorted_unchecked(self.size_log2(), leaves),
             stats,

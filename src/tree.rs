@@ -27,11 +27,11 @@ pub struct LinearTree {
     leaves: Vec<Key>,
 }
 
-/// Finest-level keys between which the search for a leaf can gallop.
+/// Index of the last key `<= cell` in a sorted slice whose first key is `<= cell`, searching
+/// outward from `hint` (galloping): neighbours are usually near in Morton order, so this costs
+/// O(log distance) and stays in cache.
 #[inline]
-fn gallop(leaves: &[Key], hint: usize, cell: Key) -> usize {
-    // Index of the last leaf <= cell, searching outward from `hint` (neighbours are usually
-    // near in Morton order, so this stays in cache).
+pub(crate) fn gallop(leaves: &[Key], hint: usize, cell: Key) -> usize {
     let n = leaves.len();
     let hint = hint.min(n - 1);
     if leaves[hint] <= cell {
