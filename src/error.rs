@@ -46,6 +46,9 @@ pub enum Error {
         /// Index of the other.
         b: usize,
     },
+    /// A mesh breaks one of the properties [`crate::Mesh::validate`] checks.
+    #[error("invalid mesh: {0}")]
+    InvalidMesh(String),
     /// A key array is not a linear quadtree.
     #[error("not a linear quadtree: {0}")]
     InvalidTree(String),

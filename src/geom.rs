@@ -152,6 +152,28 @@ impl Layout {
         })
     }
 
+    /// Every ring with its feature index and whether it is an outer ring.
+    pub(crate) fn rings(&self) -> impl Iterator<Item = (u32, bool, &[Point])> + '_ {
+        self.features.iter().enumerate().flat_map(|(fi, f)| {
+            f.polygons.iter().flat_map(move |p| {
+                p.rings
+                    .iter()
+                    .enumerate()
+                    .map(move |(ri, r)| (fi as u32, ri == 0, r.as_slice()))
+            })
+        })
+    }
+
+    /// Per edge of [`Layout::edges`]: true if the feature's interior lies left of the edge
+    /// (outer rings counter-clockwise, holes clockwise).
+    pub(crate) fn interior_left(&self) -> Vec<bool> {
+        let mut out = Vec::with_capacity(self.edge_count());
+        for (_, outer, r) in self.rings() {
+            out.extend(std::iter::repeat_n(outer == (signed_area2(r) > 0), r.len()));
+        }
+        out
+    }
+
     /// Total number of edges.
     pub fn edge_count(&self) -> usize {
         self.features
@@ -168,6 +190,13 @@ impl Layout {
             .map(|e| (e.b[0] - e.a[0]).abs().max((e.b[1] - e.a[1]).abs()) as u64)
             .sum()
     }
+}
+
+/// Twice the signed area of a ring (positive if counter-clockwise), exact.
+pub(crate) fn signed_area2(r: &[Point]) -> i128 {
+    ring_edges(r)
+        .map(|(a, b)| a[0] as i128 * b[1] as i128 - b[0] as i128 * a[1] as i128)
+        .sum()
 }
 
 /// The closed edges `(v[i], v[i+1])` of an open ring, the last one closing it.

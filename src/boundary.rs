@@ -1,0 +1,138 @@
+//! Which unit cells the input boundary runs along or across, and on which side the interior is.
+//!
+//! Every unit step of every edge is recorded on the cells beside it: an axis-parallel step on
+//! the two cells sharing that unit side, a diagonal step on the one cell it cuts. The records are
+//! sorted by cell key, so the mesh pass can merge-join them with the Morton-ordered leaves.
+
+use rayon::prelude::*;
+
+use crate::geom::{signed_area2, steps, Layout, Point};
+use crate::key::{Key, MAX_LEVEL};
+
+/// Sides of a cell, in counter-clockwise order from the bottom.
+pub(crate) const S: usize = 0;
+pub(crate) const E: usize = 1;
+pub(crate) const N: usize = 2;
+pub(crate) const W: usize = 3;
+
+/// What the boundary does at one unit cell.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct CellInfo {
+    /// The unit cell (a key at level D).
+    pub key: Key,
+    /// Per side (S, E, N, W): 0 if no boundary runs along it, else `(feature + 1) << 1 | inside`,
+    /// where `inside` is 1 if this cell lies on the feature's interior side.
+    pub sides: [u32; 4],
+    /// 0 if no edge cuts the cell, else `(feature + 1) << 2 | slash << 1 | upper_inside`:
+    /// `slash` for the SW–NE diagonal (else NW–SE), `upper_inside` if the triangle above the
+    /// diagonal (NW half for a slash, NE half otherwise) is inside the feature.
+    pub diag: u32,
+}
+
+impl CellInfo {
+    /// The feature (0-based) and whether the upper triangle is inside, for a cut cell.
+    pub fn cut(&self) -> Option<(bool, u32, bool)> {
+        (self.diag != 0).then(|| (self.diag & 2 != 0, (self.diag >> 2) - 1, self.diag & 1 != 0))
+    }
+}
+
+/// One record: cell, field (0..4 a side, 4 the diagonal), value.
+type Rec = (Key, u8, u32);
+
+/// The boundary cells of a layout, sorted by key, one entry per cell.
+pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
+    let d = layout.size_log2();
+    let u = layout.size() as i64;
+    let shift = MAX_LEVEL - d;
+    let cell = |x: i64, y: i64| Key::from_xy((x as u32) << shift, (y as u32) << shift, d);
+    // Rings with their feature and whether their left side is the interior.
+    let rings: Vec<(u32, bool, &[Point])> = layout
+        .rings()
+        .map(|(fi, outer, r)| (fi, outer == (signed_area2(r) > 0), r))
+        .collect();
+    let mut recs: Vec<Rec> = rings
+        .par_iter()
+        .flat_map_iter(|&(fi, left_inside, r)| {
+            let tag = (fi + 1) << 1;
+            let mut out: Vec<Rec> = Vec::new();
+            for (a, b) in crate::geom::ring_edges(r) {
+                let (st, n) = steps(a, b);
+                for t in 0..n {
+                    let (px, py) = (a[0] + t * st[0], a[1] + t * st[1]);
+                    let (qx, qy) = (px + st[0], py + st[1]);
+                    let (cx, cy) = (px.min(qx), py.min(qy));
+                    if st[1] == 0 {
+                        // Horizontal: left of an eastward step is the cell above.
+                        let above_inside = left_inside == (st[0] > 0);
+                        if py < u {
+                            out.push((cell(cx, py), S as u8, tag | above_inside as u32));
+                        }
+                        if py > 0 {
+                            out.push((cell(cx, py - 1), N as u8, tag | !above_inside as u32));
+                        }
+                    } else if st[0] == 0 {
+                        // Vertical: left of a northward step is the cell to the west.
+                        let west_inside = left_inside == (st[1] > 0);
+                        if px < u {
+                            out.push((cell(px, cy), W as u8, tag | !west_inside as u32));
+                        }
+                        if px > 0 {
+                            out.push((cell(px - 1, cy), E as u8, tag | west_inside as u32));
+                        }
+                    } else {
+                        // Diagonal: the triangle above it is on the left of an eastward step.
+                        let slash = st[0] == st[1];
+                        let upper_inside = left_inside == (st[0] > 0);
+                        let v = ((fi + 1) << 2) | (slash as u32) << 1 | upper_inside as u32;
+                        out.push((cell(cx, cy), 4, v));
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    recs.par_sort_unstable();
+    let mut cells: Vec<CellInfo> = Vec::with_capacity(recs.len() / 2 + 1);
+    for (k, field, v) in recs {
+        if cells.last().map(|c| c.key) != Some(k) {
+            cells.push(CellInfo {
+                key: k,
+                ..CellInfo::default()
+            });
+        }
+        let c = cells.last_mut().expect("just pushed");
+        match field {
+            4 => c.diag = v,
+            f => c.sides[f as usize] = v,
+        }
+    }
+    cells
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::{Feature, Polygon};
+
+    #[test]
+    fn unit_triangle_cells() {
+        // Unit right triangle (0,0),(1,0),(0,1) in U = 2, clockwise input.
+        let f = Feature {
+            name: "t".into(),
+            material: 3,
+            polygons: vec![Polygon::new(vec![[0, 0], [0, 1], [1, 0]], vec![])],
+        };
+        let l = Layout::new(1, vec![f]).unwrap();
+        let cells = boundary_cells(&l);
+        let c0 = cells[0];
+        assert_eq!(c0.key, Key::from_xy(0, 0, 1));
+        // Inside on the S and W sides of cell (0,0); the cut is NW–SE with the lower half inside.
+        assert_eq!(c0.sides[S], (1 << 1) | 1);
+        assert_eq!(c0.sides[W], (1 << 1) | 1);
+        assert_eq!(c0.cut(), Some((false, 0, false)));
+        // The cell above (0,1) sees... nothing: only the vertex (0,1) touches it.
+        assert!(cells
+            .iter()
+            .all(|c| c.key != Key::from_xy(0, 1 << (MAX_LEVEL - 1), 1)));
+    }
+}

@@ -1,0 +1,669 @@
+//! GenerateMesh: the balanced leaves streamed into a conforming 45°/90° triangle mesh.
+//!
+//! Per leaf, the book's three cases (SPEC, "The mesh"):
+//! 1. a unit square cut by an input edge: split along that diagonal;
+//! 2. only its four corners on its boundary: split along the SW–NE diagonal (the fixed rule);
+//! 3. otherwise a Steiner vertex at the centre, joined to every boundary vertex (the corners
+//!    and the midpoints of the sides whose neighbour is finer).
+//!
+//! The pass is three parallel sweeps over the Morton-ordered leaves and one cheap sequential one:
+//!
+//! * **neighbours**: each leaf finds the leaves holding the cells just east and just north of its
+//!   lower-left corner (galloping search from its own index). That tells it whether its E and N
+//!   sides are finer, and it tells a coarser neighbour that *its* W or S side is finer (an atomic
+//!   flag), so no leaf searches west or south.
+//! * **count**: each leaf's triangles, boundary edges and *owned* vertices. A vertex is owned by
+//!   the leaf that holds the unit cell to its north-east (clamped at the border of Q), so a leaf
+//!   owns its SW corner, the midpoints of its finer S and W sides, its centre, and on the E / N
+//!   border of Q its corners there. Prefix sums give every leaf its slice of each output buffer.
+//! * **labels** (sequential, O(n)): regions propagate along Morton order. A unit cell beside the
+//!   boundary is labelled from the edge's orientation; every other leaf gets the label of the
+//!   leaf below or to the left of its corner — always an earlier leaf, which pushed it along its E
+//!   or N link. No point-in-polygon test.
+//! * **fill**: each leaf writes its vertices, triangles (counter-clockwise), regions and
+//!   boundary edges into its slices. Indices of vertices owned by a neighbour come from that
+//!   neighbour's slice base and a fixed order within it.
+//!
+//! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
+
+use std::sync::atomic::{AtomicU8, Ordering::Relaxed};
+
+use rayon::prelude::*;
+
+use crate::boundary::{boundary_cells, CellInfo, E, N, S, W};
+use crate::error::Error;
+use crate::geom::Layout;
+use crate::key::{Dir, Key, MAX_LEVEL};
+use crate::tree::{gallop, LinearTree};
+use crate::Balance;
+
+/// The tag of boundary edges on the border of Q (input boundaries are tagged `feature + 1`).
+pub const BORDER_TAG: u32 = 0;
+
+/// A triangle mesh of Q in flat buffers.
+///
+/// Invariants (checked by [`Mesh::validate`]): vertices are distinct integer grid points;
+/// triangles are counter-clockwise with angles of exactly 45° and 90°; the mesh is conforming;
+/// every input edge is a chain of mesh edges.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Mesh {
+    /// D, where U = 2^D.
+    pub size_log2: u32,
+    /// Vertex coordinates in grid units, `0..=U`.
+    pub vertices: Vec<[u32; 2]>,
+    /// Three vertex indices per triangle, counter-clockwise.
+    pub triangles: Vec<u32>,
+    /// Per triangle: the material of the feature whose interior holds it, 0 outside.
+    pub regions: Vec<u32>,
+    /// Two vertex indices per boundary edge.
+    pub boundary_edges: Vec<u32>,
+    /// Per boundary edge: `feature + 1` for an input edge, [`BORDER_TAG`] for the border of Q.
+    /// An input edge on the border of Q appears twice, once with each tag.
+    pub boundary_tags: Vec<u32>,
+}
+
+// Per-leaf flags: finer sides (S, E, N, W) in bits 0..4.
+const FINER: [u8; 4] = [1, 2, 4, 8];
+const NONE: u32 = u32::MAX;
+
+/// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
+#[derive(Clone, Copy)]
+struct Owned {
+    s_mid: u32,
+    w_mid: u32,
+    centre: u32,
+    se: u32,
+    nw: u32,
+    ne: u32,
+    count: u32,
+}
+
+#[inline]
+fn owned(flags: u8, steiner: bool, east_border: bool, north_border: bool) -> Owned {
+    let mut n = 1;
+    let mut take = |present: bool| {
+        let at = n;
+        n += present as u32;
+        at
+    };
+    let s_mid = take(flags & FINER[S] != 0);
+    let w_mid = take(flags & FINER[W] != 0);
+    let centre = take(steiner);
+    let se = take(east_border);
+    let nw = take(north_border);
+    let ne = take(east_border && north_border);
+    Owned {
+        s_mid,
+        w_mid,
+        centre,
+        se,
+        nw,
+        ne,
+        count: n,
+    }
+}
+
+/// Everything the passes share.
+struct Ctx<'a> {
+    leaves: &'a [Key],
+    cells: &'a [CellInfo],
+    /// Leaf holding the cell east of / north of the leaf's SW corner, or NONE at the border.
+    east: Vec<u32>,
+    north: Vec<u32>,
+    flags: Vec<u8>,
+    full: u32,
+}
+
+const CHUNK: usize = 1 << 12;
+
+impl Ctx<'_> {
+    #[inline]
+    fn steiner(&self, i: usize) -> bool {
+        self.flags[i] != 0
+    }
+
+    #[inline]
+    fn owned(&self, i: usize) -> Owned {
+        let k = self.leaves[i];
+        owned(
+            self.flags[i],
+            self.steiner(i),
+            k.x() + k.side() == self.full,
+            k.y() + k.side() == self.full,
+        )
+    }
+
+    /// The boundary record of leaf `i`, advancing the merge cursor `c`.
+    #[inline]
+    fn cell(&self, i: usize, c: &mut usize) -> Option<&CellInfo> {
+        let k = self.leaves[i];
+        while *c < self.cells.len() && self.cells[*c].key < k {
+            *c += 1;
+        }
+        self.cells.get(*c).filter(|ci| ci.key == k)
+    }
+
+    fn cell_cursor(&self, first_leaf: usize) -> usize {
+        let k = self.leaves[first_leaf];
+        self.cells.partition_point(|c| c.key < k)
+    }
+
+    /// (triangles, boundary edges) of leaf `i`.
+    #[inline]
+    fn counts(&self, i: usize, cell: Option<&CellInfo>) -> (u32, u32) {
+        let k = self.leaves[i];
+        let tris = if self.steiner(i) {
+            4 + self.flags[i].count_ones()
+        } else {
+            2
+        };
+        let mut b = border_sides(k, self.full).count_ones();
+        if let Some(c) = cell {
+            b += input_sides(c, k, self.full).count_ones() + (c.diag != 0) as u32;
+        }
+        (tris, b)
+    }
+}
+
+/// Bits (S, E, N, W) of the leaf's sides on the border of Q.
+#[inline]
+fn border_sides(k: Key, full: u32) -> u8 {
+    let (x, y, s) = (k.x(), k.y(), k.side());
+    (y == 0) as u8
+        | ((x + s == full) as u8) << 1
+        | ((y + s == full) as u8) << 2
+        | ((x == 0) as u8) << 3
+}
+
+/// Bits (S, E, N, W) of the boundary unit segments this cell emits: its S and W sides, and its
+/// N / E sides only where no cell lies beyond (so each segment is emitted once).
+#[inline]
+fn input_sides(c: &CellInfo, k: Key, full: u32) -> u8 {
+    let b = border_sides(k, full);
+    let mut m = 0;
+    for (side, emit) in [(S, true), (E, b & 2 != 0), (N, b & 4 != 0), (W, true)] {
+        if emit && c.sides[side] != 0 {
+            m |= 1 << side;
+        }
+    }
+    m
+}
+
+/// Exclusive prefix sums of per-chunk totals.
+fn offsets(totals: &[u32]) -> (Vec<usize>, usize) {
+    let mut acc = 0usize;
+    let v = totals
+        .iter()
+        .map(|&t| {
+            let o = acc;
+            acc += t as usize;
+            o
+        })
+        .collect();
+    (v, acc)
+}
+
+/// Splits `buf` into consecutive mutable slices of the given lengths.
+fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(lens.len());
+    for &l in lens {
+        let (a, b) = buf.split_at_mut(l);
+        out.push(a);
+        buf = b;
+    }
+    out
+}
+
+impl Mesh {
+    /// Meshes a layout: builds its quadtree, balances it (edge balance) and triangulates.
+    ///
+    /// ```
+    /// use mortonmesh::{Feature, Layout, Mesh, Polygon};
+    /// let pad = Feature { name: "pad".into(), material: 7, polygons: vec![Polygon::rect(1, 1, 3, 2)] };
+    /// let layout = Layout::new(2, vec![pad])?;
+    /// let mesh = Mesh::from_layout(&layout);
+    /// mesh.validate(&layout)?;
+    /// assert_eq!(mesh.regions.iter().filter(|&&r| r == 7).count(), 4); // 2 unit squares
+    /// # Ok::<(), mortonmesh::Error>(())
+    /// ```
+    pub fn from_layout(layout: &Layout) -> Mesh {
+        let tree = LinearTree::from_layout(layout).balance(Balance::Edge);
+        Mesh::from_tree(layout, &tree).expect("the balanced tree of the layout")
+    }
+
+    /// Triangulates `tree`, which must be an edge-balanced refinement of the layout's quadtree
+    /// (as [`LinearTree::from_layout`] followed by [`LinearTree::balance`] gives, with either
+    /// balance). Errors if it is not edge-balanced or its domain differs from the layout's.
+    pub fn from_tree(layout: &Layout, tree: &LinearTree) -> Result<Mesh, Error> {
+        if tree.size_log2() != layout.size_log2() {
+            return Err(Error::InvalidTree(format!(
+                "tree domain 2^{} differs from layout domain 2^{}",
+                tree.size_log2(),
+                layout.size_log2()
+            )));
+        }
+        if tree.depth() > layout.size_log2() {
+            return Err(Error::InvalidTree(
+                "leaves finer than a grid unit cannot be meshed".into(),
+            ));
+        }
+        let cells = boundary_cells(layout);
+        let leaves = tree.leaves();
+        if leaves.len() >= (u32::MAX / 8) as usize {
+            return Err(Error::InvalidTree("too many leaves for u32 indices".into()));
+        }
+        let n = leaves.len();
+        let full = 1u32 << MAX_LEVEL;
+
+        // Pass 1: east and north links, finer flags (the W / S flags set by the finer side).
+        let flags: Vec<AtomicU8> = (0..n).map(|_| AtomicU8::new(0)).collect();
+        let mut east = vec![NONE; n];
+        let mut north = vec![NONE; n];
+        let unbalanced = std::sync::atomic::AtomicBool::new(false);
+        east.par_chunks_mut(CHUNK)
+            .zip(north.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ci, (es, ns))| {
+                for (j, (e, no)) in es.iter_mut().zip(ns.iter_mut()).enumerate() {
+                    let i = ci * CHUNK + j;
+                    let k = leaves[i];
+                    let l = k.level();
+                    let mut own = 0u8;
+                    for (d, link, mine, theirs) in [
+                        (Dir::E, &mut *e, FINER[E], FINER[W]),
+                        (Dir::N, &mut *no, FINER[N], FINER[S]),
+                    ] {
+                        if let Some(nb) = k.neighbour(d) {
+                            let t = gallop(leaves, i, nb.first_cell());
+                            *link = t as u32;
+                            let lt = leaves[t].level();
+                            if lt > l {
+                                own |= mine;
+                            } else if lt < l {
+                                flags[t].fetch_or(theirs, Relaxed);
+                            }
+                            if lt.abs_diff(l) > 1 {
+                                unbalanced.store(true, Relaxed);
+                            }
+                        }
+                    }
+                    if own != 0 {
+                        flags[i].fetch_or(own, Relaxed);
+                    }
+                }
+            });
+        if unbalanced.into_inner() {
+            return Err(Error::InvalidTree("the tree is not edge-balanced".into()));
+        }
+        let flags: Vec<u8> = flags.into_iter().map(AtomicU8::into_inner).collect();
+        let ctx = Ctx {
+            leaves,
+            cells: &cells,
+            east,
+            north,
+            flags,
+            full,
+        };
+
+        // Pass 2: counts per chunk.
+        let mut vbase = vec![0u32; n];
+        let totals: Vec<[u32; 3]> = vbase
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(ci, vb)| {
+                let first = ci * CHUNK;
+                let mut c = ctx.cell_cursor(first);
+                let mut t = [0u32; 3];
+                for (j, slot) in vb.iter_mut().enumerate() {
+                    let i = first + j;
+                    let cell = ctx.cell(i, &mut c);
+                    if cell.is_some_and(|c| c.diag != 0) && ctx.steiner(i) {
+                        // Cannot happen for a balanced tree of the layout: a cut cell is unit.
+                        return [u32::MAX; 3];
+                    }
+                    *slot = t[0];
+                    t[0] += ctx.owned(i).count;
+                    let (tr, b) = ctx.counts(i, cell);
+                    t[1] += tr;
+                    t[2] += b;
+                }
+                t
+            })
+            .collect();
+        if totals.iter().any(|t| t[0] == u32::MAX) {
+            return Err(Error::InvalidTree(
+                "a cut cell has finer neighbours: not the layout's tree".into(),
+            ));
+        }
+        let col = |c: usize| totals.iter().map(|t| t[c]).collect::<Vec<u32>>();
+        let (voff, nv) = offsets(&col(0));
+        let nt = offsets(&col(1)).1;
+        let nb = offsets(&col(2)).1;
+        if nv >= u32::MAX as usize {
+            return Err(Error::InvalidTree(
+                "too many vertices for u32 indices".into(),
+            ));
+        }
+        vbase
+            .par_chunks_mut(CHUNK)
+            .zip(voff.par_iter())
+            .for_each(|(vb, &o)| vb.iter_mut().for_each(|v| *v += o as u32));
+
+        // Pass 3: labels along Morton order: [piece touching E side, piece touching N side].
+        let labels = ctx.labels();
+
+        // Pass 4: fill.
+        let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
+        let material = |lab: u32| {
+            if lab == 0 {
+                0
+            } else {
+                materials[lab as usize - 1]
+            }
+        };
+        let mut mesh = Mesh {
+            size_log2: layout.size_log2(),
+            vertices: vec![[0, 0]; nv],
+            triangles: vec![0; 3 * nt],
+            regions: vec![0; nt],
+            boundary_edges: vec![0; 2 * nb],
+            boundary_tags: vec![0; nb],
+        };
+        let lens = |t: usize, scale: usize| -> Vec<usize> {
+            totals.iter().map(|x| x[t] as usize * scale).collect()
+        };
+        let vs = split_slices(&mut mesh.vertices, &lens(0, 1));
+        let ts = split_slices(&mut mesh.triangles, &lens(1, 3));
+        let rs = split_slices(&mut mesh.regions, &lens(1, 1));
+        let bs = split_slices(&mut mesh.boundary_edges, &lens(2, 2));
+        let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
+        let shift = MAX_LEVEL - layout.size_log2();
+        vs.into_par_iter()
+            .zip(ts)
+            .zip(rs)
+            .zip(bs)
+            .zip(bt)
+            .enumerate()
+            .for_each(|(ci, ((((vs, ts), rs), bs), bt))| {
+                let mut out = Out {
+                    vs,
+                    ts,
+                    rs,
+                    bs,
+                    bt,
+                    nv: 0,
+                    nt: 0,
+                    nb: 0,
+                };
+                let first = ci * CHUNK;
+                let mut c = ctx.cell_cursor(first);
+                for i in first..(first + CHUNK).min(n) {
+                    let cell = ctx.cell(i, &mut c);
+                    ctx.fill_leaf(i, cell, &vbase, &labels, &material, shift, &mut out);
+                }
+            });
+        Ok(mesh)
+    }
+}
+
+/// A chunk's output slices and how far each is filled.
+struct Out<'a> {
+    vs: &'a mut [[u32; 2]],
+    ts: &'a mut [u32],
+    rs: &'a mut [u32],
+    bs: &'a mut [u32],
+    bt: &'a mut [u32],
+    nv: usize,
+    nt: usize,
+    nb: usize,
+}
+
+impl Out<'_> {
+    #[inline]
+    fn tri(&mut self, a: u32, b: u32, c: u32, region: u32) {
+        self.ts[3 * self.nt..3 * self.nt + 3].copy_from_slice(&[a, b, c]);
+        self.rs[self.nt] = region;
+        self.nt += 1;
+    }
+    #[inline]
+    fn edge(&mut self, a: u32, b: u32, tag: u32) {
+        self.bs[2 * self.nb..2 * self.nb + 2].copy_from_slice(&[a, b]);
+        self.bt[self.nb] = tag;
+        self.nb += 1;
+    }
+    #[inline]
+    fn vertex(&mut self, k: Key, dx: u32, dy: u32, shift: u32) {
+        self.vs[self.nv] = [(k.x() + dx) >> shift, (k.y() + dy) >> shift];
+        self.nv += 1;
+    }
+}
+
+impl Ctx<'_> {
+    /// Region labels (feature + 1, or 0) per leaf: the piece touching the E side and the piece
+    /// touching the N side (equal unless the leaf is a cut cell).
+    fn labels(&self) -> Vec<[u32; 2]> {
+        let n = self.leaves.len();
+        let mut lab = vec![[NONE; 2]; n];
+        let mut c = 0;
+        for i in 0..n {
+            if let Some(seed) = self.cell(i, &mut c).and_then(seed_labels) {
+                lab[i] = seed;
+            } else if lab[i][0] == NONE {
+                // Only the leaf at the origin has no earlier neighbour; it is outside.
+                lab[i] = [0, 0];
+            }
+            let [le, ln] = lab[i];
+            let (e, no) = (self.east[i], self.north[i]);
+            if e != NONE && lab[e as usize][0] == NONE {
+                lab[e as usize] = [le, le];
+            }
+            if no != NONE && lab[no as usize][0] == NONE {
+                lab[no as usize] = [ln, ln];
+            }
+        }
+        lab
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn fill_leaf(
+        &self,
+        i: usize,
+        cell: Option<&CellInfo>,
+        vbase: &[u32],
+        labels: &[[u32; 2]],
+        material: &impl Fn(u32) -> u32,
+        shift: u32,
+        out: &mut Out<'_>,
+    ) {
+        let k = self.leaves[i];
+        let s = k.side();
+        let h = s / 2;
+        let f = self.flags[i];
+        let own = self.owned(i);
+        let base = vbase[i];
+        let (east_b, north_b) = (k.x() + s == self.full, k.y() + s == self.full);
+        let steiner = self.steiner(i);
+
+        // Owned vertices, in the fixed order.
+        out.vertex(k, 0, 0, shift);
+        if f & FINER[S] != 0 {
+            out.vertex(k, h, 0, shift);
+        }
+        if f & FINER[W] != 0 {
+            out.vertex(k, 0, h, shift);
+        }
+        if steiner {
+            out.vertex(k, h, h, shift);
+        }
+        if east_b {
+            out.vertex(k, s, 0, shift);
+        }
+        if north_b {
+            out.vertex(k, 0, s, shift);
+        }
+        if east_b && north_b {
+            out.vertex(k, s, s, shift);
+        }
+
+        // Indices of the vertices owned elsewhere.
+        let leaves = self.leaves;
+        let at =
+            |j: u32, role: fn(&Owned) -> u32| vbase[j as usize] + role(&self.owned(j as usize));
+        let sw = base;
+        let se = if east_b {
+            base + own.se
+        } else {
+            let m = self.east[i];
+            if leaves[m as usize].y() == k.y() {
+                vbase[m as usize]
+            } else {
+                at(m, |o| o.w_mid)
+            }
+        };
+        let nw = if north_b {
+            base + own.nw
+        } else {
+            let m = self.north[i];
+            if leaves[m as usize].x() == k.x() {
+                vbase[m as usize]
+            } else {
+                at(m, |o| o.s_mid)
+            }
+        };
+        let n_mid_owner = || self.north[i] + 1; // the SE child of the finer north square
+        let e_mid_owner = || {
+            let nb = Key::from_xy(k.x() + s, k.y() + h, MAX_LEVEL);
+            gallop(leaves, self.east[i] as usize, nb) as u32
+        };
+        let ne = match (east_b, north_b) {
+            (true, true) => base + own.ne,
+            (true, false) => {
+                let p = if f & FINER[N] != 0 {
+                    n_mid_owner()
+                } else {
+                    self.north[i]
+                };
+                at(p, |o| o.se)
+            }
+            (false, true) => {
+                let p = if f & FINER[E] != 0 {
+                    e_mid_owner()
+                } else {
+                    self.east[i]
+                };
+                at(p, |o| o.nw)
+            }
+            (false, false) => {
+                let nb = Key::from_xy(k.x() + s, k.y() + s, MAX_LEVEL);
+                let m = gallop(leaves, self.east[i] as usize, nb);
+                let mk = leaves[m];
+                if mk.x() == k.x() + s && mk.y() == k.y() + s {
+                    vbase[m]
+                } else if mk.y() == k.y() + s {
+                    at(m as u32, |o| o.s_mid)
+                } else {
+                    at(m as u32, |o| o.w_mid)
+                }
+            }
+        };
+
+        // Triangles.
+        let [le, _] = labels[i];
+        if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
+            let inner = material(feat + 1);
+            let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
+            if slash {
+                out.tri(sw, se, ne, lower);
+                out.tri(sw, ne, nw, upper);
+                out.edge(sw, ne, feat + 1);
+            } else {
+                out.tri(sw, se, nw, lower);
+                out.tri(se, ne, nw, upper);
+                out.edge(se, nw, feat + 1);
+            }
+        } else if !steiner {
+            let r = material(le);
+            out.tri(sw, se, ne, r);
+            out.tri(sw, ne, nw, r);
+        } else {
+            let r = material(le);
+            let c = base + own.centre;
+            let mut ring = [0u32; 8];
+            let mut m = 0;
+            let mut push = |v: u32| {
+                ring[m] = v;
+                m += 1;
+            };
+            push(sw);
+            if f & FINER[S] != 0 {
+                push(base + own.s_mid);
+            }
+            push(se);
+            if f & FINER[E] != 0 {
+                push(vbase[e_mid_owner() as usize]);
+            }
+            push(ne);
+            if f & FINER[N] != 0 {
+                push(vbase[n_mid_owner() as usize]);
+            }
+            push(nw);
+            if f & FINER[W] != 0 {
+                push(base + own.w_mid);
+            }
+            for t in 0..m {
+                out.tri(c, ring[t], ring[(t + 1) % m], r);
+            }
+        }
+
+        // Boundary edges: input segments this cell emits, then the border of Q.
+        if let Some(ci) = cell {
+            let m = input_sides(ci, k, self.full);
+            let tag = |side: usize| ci.sides[side] >> 1;
+            if m & 1 != 0 {
+                out.edge(sw, se, tag(S));
+            }
+            if m & 2 != 0 {
+                out.edge(se, ne, tag(E));
+            }
+            if m & 4 != 0 {
+                out.edge(ne, nw, tag(N));
+            }
+            if m & 8 != 0 {
+                out.edge(nw, sw, tag(W));
+            }
+        }
+        let b = border_sides(k, self.full);
+        if b & 1 != 0 {
+            out.edge(sw, se, BORDER_TAG);
+        }
+        if b & 2 != 0 {
+            out.edge(se, ne, BORDER_TAG);
+        }
+        if b & 4 != 0 {
+            out.edge(ne, nw, BORDER_TAG);
+        }
+        if b & 8 != 0 {
+            out.edge(nw, sw, BORDER_TAG);
+        }
+    }
+}
+
+/// Seed labels of a boundary cell: [E piece, N piece], if the record decides them.
+fn seed_labels(c: &CellInfo) -> Option<[u32; 2]> {
+    if let Some((slash, feat, upper_inside)) = c.cut() {
+        let inner = feat + 1;
+        let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
+        // A slash cell's E side is on its lower triangle, its N side on the upper one; both
+        // sides of a backslash cell are on the upper (NE) triangle.
+        return Some(if slash {
+            [lower, upper]
+        } else {
+            [upper, upper]
+        });
+    }
+    c.sides.iter().find(|&&v| v != 0).map(|&v| {
+        let l = if v & 1 != 0 { v >> 1 } else { 0 };
+        [l, l]
+    })
+}
