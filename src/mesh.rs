@@ -62,8 +62,9 @@ pub struct Mesh {
     pub boundary_tags: Vec<u32>,
 }
 
-// Per-leaf flags: finer sides (S, E, N, W) in bits 0..4.
+// Per-leaf flags: finer sides (S, E, N, W) in bits 0..4, sides on the border of Q in bits 4..8.
 const FINER: [u8; 4] = [1, 2, 4, 8];
+const BORDER: [u8; 4] = [16, 32, 64, 128];
 const NONE: u32 = u32::MAX;
 
 /// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
@@ -79,7 +80,10 @@ struct Owned {
 }
 
 #[inline]
-fn owned(flags: u8, steiner: bool, east_border: bool, north_border: bool) -> Owned {
+fn owned(flags: u8) -> Owned {
+    let steiner = flags & 15 != 0;
+    let east_border = flags & BORDER[E] != 0;
+    let north_border = flags & BORDER[N] != 0;
     let mut n = 1;
     let mut take = |present: bool| {
         let at = n;
@@ -111,7 +115,6 @@ struct Ctx<'a> {
     east: Vec<u32>,
     north: Vec<u32>,
     flags: Vec<u8>,
-    full: u32,
 }
 
 const CHUNK: usize = 1 << 12;
@@ -119,18 +122,12 @@ const CHUNK: usize = 1 << 12;
 impl Ctx<'_> {
     #[inline]
     fn steiner(&self, i: usize) -> bool {
-        self.flags[i] != 0
+        self.flags[i] & 15 != 0
     }
 
     #[inline]
     fn owned(&self, i: usize) -> Owned {
-        let k = self.leaves[i];
-        owned(
-            self.flags[i],
-            self.steiner(i),
-            k.x() + k.side() == self.full,
-            k.y() + k.side() == self.full,
-        )
+        owned(self.flags[i])
     }
 
     /// The boundary record of leaf `i`, advancing the merge cursor `c`.
@@ -151,37 +148,27 @@ impl Ctx<'_> {
     /// (triangles, boundary edges) of leaf `i`.
     #[inline]
     fn counts(&self, i: usize, cell: Option<&CellInfo>) -> (u32, u32) {
-        let k = self.leaves[i];
+        let f = self.flags[i];
         let tris = if self.steiner(i) {
-            4 + self.flags[i].count_ones()
+            4 + (f & 15).count_ones()
         } else {
             2
         };
-        let mut b = border_sides(k, self.full).count_ones();
+        let mut b = (f >> 4).count_ones();
         if let Some(c) = cell {
-            b += input_sides(c, k, self.full).count_ones() + (c.diag != 0) as u32;
+            b += input_sides(c, f).count_ones() + (c.diag != 0) as u32;
         }
         (tris, b)
     }
 }
 
-/// Bits (S, E, N, W) of the leaf's sides on the border of Q.
-#[inline]
-fn border_sides(k: Key, full: u32) -> u8 {
-    let (x, y, s) = (k.x(), k.y(), k.side());
-    (y == 0) as u8
-        | ((x + s == full) as u8) << 1
-        | ((y + s == full) as u8) << 2
-        | ((x == 0) as u8) << 3
-}
-
 /// Bits (S, E, N, W) of the boundary unit segments this cell emits: its S and W sides, and its
 /// N / E sides only where no cell lies beyond (so each segment is emitted once).
 #[inline]
-fn input_sides(c: &CellInfo, k: Key, full: u32) -> u8 {
-    let b = border_sides(k, full);
+fn input_sides(c: &CellInfo, flags: u8) -> u8 {
     let mut m = 0;
-    for (side, emit) in [(S, true), (E, b & 2 != 0), (N, b & 4 != 0), (W, true)] {
+    let beyond = |side: usize| flags & BORDER[side] != 0;
+    for (side, emit) in [(S, true), (E, beyond(E)), (N, beyond(N)), (W, true)] {
         if emit && c.sides[side] != 0 {
             m |= 1 << side;
         }
@@ -253,7 +240,6 @@ impl Mesh {
             return Err(Error::InvalidTree("too many leaves for u32 indices".into()));
         }
         let n = leaves.len();
-        let full = 1u32 << MAX_LEVEL;
 
         // Pass 1: east and north links, finer flags (the W / S flags set by the finer side).
         let flags: Vec<AtomicU8> = (0..n).map(|_| AtomicU8::new(0)).collect();
@@ -269,6 +255,11 @@ impl Mesh {
                     let k = leaves[i];
                     let l = k.level();
                     let mut own = 0u8;
+                    for (side, d) in [(S, Dir::S), (W, Dir::W)] {
+                        if k.neighbour(d).is_none() {
+                            own |= BORDER[side];
+                        }
+                    }
                     for (d, link, mine, theirs) in [
                         (Dir::E, &mut *e, FINER[E], FINER[W]),
                         (Dir::N, &mut *no, FINER[N], FINER[S]),
@@ -285,6 +276,8 @@ impl Mesh {
                             if lt.abs_diff(l) > 1 {
                                 unbalanced.store(true, Relaxed);
                             }
+                        } else {
+                            own |= if d == Dir::E { BORDER[E] } else { BORDER[N] };
                         }
                     }
                     if own != 0 {
@@ -302,7 +295,6 @@ impl Mesh {
             east,
             north,
             flags,
-            full,
         };
 
         // Pass 2: counts per chunk.
@@ -432,8 +424,8 @@ impl Out<'_> {
         self.nb += 1;
     }
     #[inline]
-    fn vertex(&mut self, k: Key, dx: u32, dy: u32, shift: u32) {
-        self.vs[self.nv] = [(k.x() + dx) >> shift, (k.y() + dy) >> shift];
+    fn vertex(&mut self, x: u32, y: u32, shift: u32) {
+        self.vs[self.nv] = [x >> shift, y >> shift];
         self.nv += 1;
     }
 }
@@ -464,6 +456,22 @@ impl Ctx<'_> {
         lab
     }
 
+    /// The index of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
+    /// cell north-east of `v`: `v` is its SW corner, or the midpoint of its S or W side.
+    #[inline]
+    fn at_owner(&self, o: u32, vx: u32, vy: u32, vbase: &[u32]) -> u32 {
+        let k = self.leaves[o as usize];
+        let (ox, oy) = (k.x(), k.y());
+        let b = vbase[o as usize];
+        if ox == vx && oy == vy {
+            b
+        } else if oy == vy {
+            b + self.owned(o as usize).s_mid
+        } else {
+            b + self.owned(o as usize).w_mid
+        }
+    }
+
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn fill_leaf(
@@ -477,99 +485,76 @@ impl Ctx<'_> {
         out: &mut Out<'_>,
     ) {
         let k = self.leaves[i];
-        let s = k.side();
+        let (x, y, s) = (k.x(), k.y(), k.side());
         let h = s / 2;
         let f = self.flags[i];
         let own = self.owned(i);
         let base = vbase[i];
-        let (east_b, north_b) = (k.x() + s == self.full, k.y() + s == self.full);
+        let finer = |side: usize| f & FINER[side] != 0;
+        let (east_b, north_b) = (f & BORDER[E] != 0, f & BORDER[N] != 0);
         let steiner = self.steiner(i);
 
-        // Owned vertices, in the fixed order.
-        out.vertex(k, 0, 0, shift);
-        if f & FINER[S] != 0 {
-            out.vertex(k, h, 0, shift);
+        // Owned vertices, in the fixed order of `Owned`.
+        out.vertex(x, y, shift);
+        if finer(S) {
+            out.vertex(x + h, y, shift);
         }
-        if f & FINER[W] != 0 {
-            out.vertex(k, 0, h, shift);
+        if finer(W) {
+            out.vertex(x, y + h, shift);
         }
         if steiner {
-            out.vertex(k, h, h, shift);
+            out.vertex(x + h, y + h, shift);
         }
         if east_b {
-            out.vertex(k, s, 0, shift);
+            out.vertex(x + s, y, shift);
         }
         if north_b {
-            out.vertex(k, 0, s, shift);
+            out.vertex(x, y + s, shift);
         }
         if east_b && north_b {
-            out.vertex(k, s, s, shift);
+            out.vertex(x + s, y + s, shift);
         }
 
-        // Indices of the vertices owned elsewhere.
-        let leaves = self.leaves;
-        let at =
-            |j: u32, role: fn(&Owned) -> u32| vbase[j as usize] + role(&self.owned(j as usize));
+        // The others, through the east and north links (no searching): the SW child of a finer
+        // east square links north to the NW child, which links north to the leaf at the NE corner.
+        let (east, north) = (self.east[i], self.north[i]);
+        let level = |j: u32| self.leaves[j as usize].level();
         let sw = base;
         let se = if east_b {
             base + own.se
         } else {
-            let m = self.east[i];
-            if leaves[m as usize].y() == k.y() {
-                vbase[m as usize]
-            } else {
-                at(m, |o| o.w_mid)
-            }
+            self.at_owner(east, x + s, y, vbase)
         };
         let nw = if north_b {
             base + own.nw
         } else {
-            let m = self.north[i];
-            if leaves[m as usize].x() == k.x() {
-                vbase[m as usize]
-            } else {
-                at(m, |o| o.s_mid)
-            }
+            self.at_owner(north, x, y + s, vbase)
         };
-        let n_mid_owner = || self.north[i] + 1; // the SE child of the finer north square
-        let e_mid_owner = || {
-            let nb = Key::from_xy(k.x() + s, k.y() + h, MAX_LEVEL);
-            gallop(leaves, self.east[i] as usize, nb) as u32
-        };
+        let e_mid = || self.north[east as usize]; // owner of (x+s, y+h) when E is finer
+        let n_mid = || north + 1; // the SE child of the finer north square
         let ne = match (east_b, north_b) {
             (true, true) => base + own.ne,
             (true, false) => {
-                let p = if f & FINER[N] != 0 {
-                    n_mid_owner()
-                } else {
-                    self.north[i]
-                };
-                at(p, |o| o.se)
+                let p = if finer(N) { n_mid() } else { north };
+                vbase[p as usize] + self.owned(p as usize).se
             }
             (false, true) => {
-                let p = if f & FINER[E] != 0 {
-                    e_mid_owner()
-                } else {
-                    self.east[i]
-                };
-                at(p, |o| o.nw)
+                let p = if finer(E) { e_mid() } else { east };
+                vbase[p as usize] + self.owned(p as usize).nw
             }
             (false, false) => {
-                let nb = Key::from_xy(k.x() + s, k.y() + s, MAX_LEVEL);
-                let m = gallop(leaves, self.east[i] as usize, nb);
-                let mk = leaves[m];
-                if mk.x() == k.x() + s && mk.y() == k.y() + s {
-                    vbase[m]
-                } else if mk.y() == k.y() + s {
-                    at(m as u32, |o| o.s_mid)
+                let o = if level(east) > k.level() {
+                    self.north[e_mid() as usize]
+                } else if level(east) < k.level() && self.leaves[east as usize].y() == y {
+                    east // a coarser east leaf whose W midpoint is this corner
                 } else {
-                    at(m as u32, |o| o.w_mid)
-                }
+                    self.north[east as usize]
+                };
+                self.at_owner(o, x + s, y + s, vbase)
             }
         };
 
         // Triangles.
-        let [le, _] = labels[i];
         if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
             let inner = material(feat + 1);
             let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
@@ -583,11 +568,11 @@ impl Ctx<'_> {
                 out.edge(se, nw, feat + 1);
             }
         } else if !steiner {
-            let r = material(le);
+            let r = material(labels[i][0]);
             out.tri(sw, se, ne, r);
             out.tri(sw, ne, nw, r);
         } else {
-            let r = material(le);
+            let r = material(labels[i][0]);
             let c = base + own.centre;
             let mut ring = [0u32; 8];
             let mut m = 0;
@@ -596,19 +581,19 @@ impl Ctx<'_> {
                 m += 1;
             };
             push(sw);
-            if f & FINER[S] != 0 {
+            if finer(S) {
                 push(base + own.s_mid);
             }
             push(se);
-            if f & FINER[E] != 0 {
-                push(vbase[e_mid_owner() as usize]);
+            if finer(E) {
+                push(vbase[e_mid() as usize]);
             }
             push(ne);
-            if f & FINER[N] != 0 {
-                push(vbase[n_mid_owner() as usize]);
+            if finer(N) {
+                push(vbase[n_mid() as usize]);
             }
             push(nw);
-            if f & FINER[W] != 0 {
+            if finer(W) {
                 push(base + own.w_mid);
             }
             for t in 0..m {
@@ -617,34 +602,21 @@ impl Ctx<'_> {
         }
 
         // Boundary edges: input segments this cell emits, then the border of Q.
+        let corners = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
         if let Some(ci) = cell {
-            let m = input_sides(ci, k, self.full);
-            let tag = |side: usize| ci.sides[side] >> 1;
-            if m & 1 != 0 {
-                out.edge(sw, se, tag(S));
-            }
-            if m & 2 != 0 {
-                out.edge(se, ne, tag(E));
-            }
-            if m & 4 != 0 {
-                out.edge(ne, nw, tag(N));
-            }
-            if m & 8 != 0 {
-                out.edge(nw, sw, tag(W));
+            let m = input_sides(ci, f);
+            for side in [S, E, N, W] {
+                if m & (1 << side) != 0 {
+                    let (a, b) = corners[side];
+                    out.edge(a, b, ci.sides[side] >> 1);
+                }
             }
         }
-        let b = border_sides(k, self.full);
-        if b & 1 != 0 {
-            out.edge(sw, se, BORDER_TAG);
-        }
-        if b & 2 != 0 {
-            out.edge(se, ne, BORDER_TAG);
-        }
-        if b & 4 != 0 {
-            out.edge(ne, nw, BORDER_TAG);
-        }
-        if b & 8 != 0 {
-            out.edge(nw, sw, BORDER_TAG);
+        for side in [S, E, N, W] {
+            if f & BORDER[side] != 0 {
+                let (a, b) = corners[side];
+                out.edge(a, b, BORDER_TAG);
+            }
         }
     }
 }

@@ -292,29 +292,31 @@ impl PointerTree {
     /// The leaves across side or corner `d` of leaf `v`, as [`LinearTree::neighbours`] gives
     /// them: the neighbour node if it is a leaf, else its leaves touching the shared side.
     pub fn neighbour_leaves(&self, v: NodeId, d: Dir) -> Vec<NodeId> {
+        let mut out = vec![];
+        self.for_each_neighbour_leaf(v, d, |n| out.push(n));
+        out
+    }
+
+    /// [`PointerTree::neighbour_leaves`] without allocating: calls `f` for each, in Morton order.
+    pub fn for_each_neighbour_leaf(&self, v: NodeId, d: Dir, mut f: impl FnMut(NodeId)) {
         let Some(mu) = self.neighbor(v, d) else {
-            return vec![];
+            return;
         };
         let (dx, dy) = d.opposite().delta();
-        let mut out = vec![];
-        let mut stack = vec![mu];
+        let mut stack: smallvec::SmallVec<[NodeId; 32]> = smallvec::smallvec![mu];
         while let Some(n) = stack.pop() {
             match self.children(n) {
-                None => out.push(n),
+                None => f(n),
                 Some(c) => {
                     // Children touching the side facing v, pushed so they pop in Morton order.
                     for i in (0..4).rev() {
-                        let (cx, cy) = ((i & 1) as i32, (i >> 1) as i32);
-                        let ok_x = dx == 0 || (dx < 0) == (cx == 0);
-                        let ok_y = dy == 0 || (dy < 0) == (cy == 0);
-                        if ok_x && ok_y {
+                        if facing(i, dx, dy) {
                             stack.push(c[i]);
                         }
                     }
                 }
             }
         }
-        out
     }
 
     /// True if leaf `mu` must be split: a same-size neighbour has a child facing `mu` that is
@@ -325,12 +327,7 @@ impl PointerTree {
             Some(n) if self.key(n).level() == level && !self.is_leaf(n) => {
                 let (dx, dy) = d.opposite().delta();
                 let kids = self.nodes[n as usize].children;
-                (0..4).any(|i| {
-                    let (cx, cy) = ((i & 1) as i32, (i >> 1) as i32);
-                    let ok_x = dx == 0 || (dx < 0) == (cx == 0);
-                    let ok_y = dy == 0 || (dy < 0) == (cy == 0);
-                    ok_x && ok_y && !self.is_leaf(kids[i])
-                })
+                (0..4).any(|i| facing(i, dx, dy) && !self.is_leaf(kids[i]))
             }
             _ => false,
         })
@@ -383,6 +380,14 @@ impl PointerTree {
     pub fn to_linear(&self) -> LinearTree {
         LinearTree::from_sorted_unchecked(self.size_log2, self.leaves())
     }
+}
+
+/// True if child `i` (Morton position) touches the side or corner of its parent in direction
+/// `(dx, dy)`.
+#[inline]
+fn facing(i: usize, dx: i32, dy: i32) -> bool {
+    let (cx, cy) = ((i & 1) as i32, (i >> 1) as i32);
+    (dx == 0 || (dx < 0) == (cx == 0)) && (dy == 0 || (dy < 0) == (cy == 0))
 }
 
 #[cfg(test)]
