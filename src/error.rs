@@ -52,4 +52,37 @@ pub enum Error {
     /// A key array is not a linear quadtree.
     #[error("not a linear quadtree: {0}")]
     InvalidTree(String),
+    /// Writing a mesh to a stream failed.
+    #[error("write failed: {message}")]
+    Write {
+        /// The kind of the underlying I/O error.
+        kind: std::io::ErrorKind,
+        /// Its message.
+        message: String,
+    },
+    /// Creating, writing, syncing or renaming an output file failed; the target was left as
+    /// it was and no temporary file remains.
+    #[error("cannot write {}: {message}", .path.display())]
+    WriteFile {
+        /// The file that was to be written.
+        path: std::path::PathBuf,
+        /// The kind of the underlying I/O error.
+        kind: std::io::ErrorKind,
+        /// Its message.
+        message: String,
+    },
+    /// A file name's extension names no output format.
+    #[error("cannot tell the output format of {}: expected .msh, .vtu or .svg", .path.display())]
+    UnknownFormat {
+        /// The file name.
+        path: std::path::PathBuf,
+    },
+    /// A value of the mesh does not fit the output format.
+    #[error("{format}: {what}")]
+    FormatLimit {
+        /// The format.
+        format: &'static str,
+        /// What does not fit.
+        what: String,
+    },
 }

@@ -23,16 +23,26 @@
 #![forbid(unsafe_code)]
 
 mod balance;
+mod boundary;
 mod build;
 mod error;
+mod generate;
 mod geom;
+mod io;
 mod key;
+mod mesh;
 pub mod pointer;
+mod pointer_mesh;
 mod tree;
+mod validate;
 
 pub use balance::{Balance, BalanceStats};
 pub use build::PointTree;
 pub use error::Error;
+pub use generate::{board, board_for_leaves, MAX_COMPONENTS};
 pub use geom::{Edge, Feature, Layout, Point, Polygon};
+pub use io::{physical_names, write_mesh, write_mesh_file, Format, SVG_MAX_TRIANGLES};
 pub use key::{Dir, Key, MAX_LEVEL};
+pub use mesh::{Mesh, BORDER_TAG};
 pub use tree::{LinearTree, SideNeighbours};
+pub use validate::MeshStats;

@@ -520,15 +520,22 @@ impl Ctx<'_> {
         let (east, north) = (self.east[i], self.north[i]);
         let level = |j: u32| self.leaves[j as usize].level();
         let sw = base;
+        // A coarser neighbour across a side has this leaf's corner as its SW corner or as the
+        // midpoint of its side; which one follows from this leaf's place in its parent.
+        let (lx, ly) = (k.child_index() & 1 != 0, k.child_index() & 2 != 0);
         let se = if east_b {
             base + own.se
+        } else if level(east) < k.level() && ly {
+            vbase[east as usize] + self.owned(east as usize).w_mid
         } else {
-            self.at_owner(east, x + s, y, vbase)
+            vbase[east as usize]
         };
         let nw = if north_b {
             base + own.nw
+        } else if level(north) < k.level() && lx {
+            vbase[north as usize] + self.owned(north as usize).s_mid
         } else {
-            self.at_owner(north, x, y + s, vbase)
+            vbase[north as usize]
         };
         let e_mid = || self.north[east as usize]; // owner of (x+s, y+h) when E is finer
         let n_mid = || north + 1; // the SE child of the finer north square
@@ -543,14 +550,14 @@ impl Ctx<'_> {
                 vbase[p as usize] + self.owned(p as usize).nw
             }
             (false, false) => {
-                let o = if level(east) > k.level() {
-                    self.north[e_mid() as usize]
-                } else if level(east) < k.level() && self.leaves[east as usize].y() == y {
-                    east // a coarser east leaf whose W midpoint is this corner
+                if level(east) > k.level() {
+                    self.at_owner(self.north[e_mid() as usize], x + s, y + s, vbase)
+                } else if level(east) < k.level() && !ly {
+                    // A coarser east leaf whose W midpoint is this corner.
+                    vbase[east as usize] + self.owned(east as usize).w_mid
                 } else {
-                    self.north[east as usize]
-                };
-                self.at_owner(o, x + s, y + s, vbase)
+                    self.at_owner(self.north[east as usize], x + s, y + s, vbase)
+                }
             }
         };
 
@@ -622,7 +629,7 @@ impl Ctx<'_> {
 }
 
 /// Seed labels of a boundary cell: [E piece, N piece], if the record decides them.
-fn seed_labels(c: &CellInfo) -> Option<[u32; 2]> {
+pub(crate) fn seed_labels(c: &CellInfo) -> Option<[u32; 2]> {
     if let Some((slash, feat, upper_inside)) = c.cut() {
         let inner = feat + 1;
         let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };

@@ -1,0 +1,235 @@
+//! GenerateMesh on the pointer tree, written plainly: the book's neighbour recursion for the
+//! hanging nodes, a hash map from points to vertex numbers, and labels walked from the west or
+//! south neighbour. It numbers vertices by the same ownership rule as the linear pipeline
+//! ([`crate::Mesh::from_tree`]), so the two meshes are identical, buffer for buffer.
+
+use std::collections::HashMap;
+
+use crate::boundary::{boundary_cells, CellInfo, E, N, S, W};
+use crate::geom::Layout;
+use crate::key::{Dir, Key, MAX_LEVEL};
+use crate::mesh::{Mesh, BORDER_TAG};
+use crate::pointer::{NodeId, PointerTree};
+
+/// What the neighbour recursion says about one leaf's sides (S, E, N, W).
+struct Sides {
+    finer: [bool; 4],
+    border: [bool; 4],
+}
+
+impl PointerTree {
+    fn sides(&self, v: NodeId) -> Sides {
+        let l = self.key(v).level();
+        let mut s = Sides {
+            finer: [false; 4],
+            border: [false; 4],
+        };
+        for (i, d) in [(S, Dir::S), (E, Dir::E), (N, Dir::N), (W, Dir::W)] {
+            match self.neighbor(v, d) {
+                None => s.border[i] = true,
+                Some(mu) => s.finer[i] = self.key(mu).level() == l && !self.is_leaf(mu),
+            }
+        }
+        s
+    }
+
+    /// The leaf under `v` that contains the finest cell `cell`.
+    fn descend(&self, mut v: NodeId, cell: Key) -> NodeId {
+        while let Some(c) = self.children(v) {
+            let next = self.key(v).level() + 1;
+            v = c[cell.ancestor(next).map_or(0, |a| a.child_index()) as usize];
+        }
+        v
+    }
+
+    /// The book's GenerateMesh on this tree, which must be the edge-balanced quadtree of
+    /// `layout` (as [`PointerTree::from_layout`] then [`PointerTree::balance`] give). Gives
+    /// exactly the mesh [`Mesh::from_tree`] gives for the same leaves.
+    ///
+    /// ```
+    /// use mortonmesh::{pointer::PointerTree, Balance, Feature, Layout, Mesh, Polygon};
+    /// let pad = Feature { name: "pad".into(), material: 1, polygons: vec![Polygon::rect(1, 1, 4, 3)] };
+    /// let layout = Layout::new(3, vec![pad])?;
+    /// let mut p = PointerTree::from_layout(&layout);
+    /// p.balance(Balance::Edge);
+    /// assert_eq!(p.mesh(&layout), Mesh::from_layout(&layout));
+    /// # Ok::<(), mortonmesh::Error>(())
+    /// ```
+    pub fn mesh(&self, layout: &Layout) -> Mesh {
+        let shift = MAX_LEVEL - layout.size_log2();
+        let leaves = self.leaf_ids();
+        let cells = boundary_cells(layout);
+        let cell_of = |k: Key| -> Option<&CellInfo> {
+            cells
+                .binary_search_by_key(&k, |c| c.key)
+                .ok()
+                .map(|i| &cells[i])
+        };
+        let sides: Vec<Sides> = leaves.iter().map(|&v| self.sides(v)).collect();
+        let mut mesh = Mesh {
+            size_log2: layout.size_log2(),
+            ..Mesh::default()
+        };
+
+        // Vertices: each leaf adds the points it owns (the unit cell north-east of the point is
+        // in it), in a fixed order; the map finds them again by coordinates.
+        let mut index: HashMap<[u32; 2], u32> = HashMap::new();
+        for (i, &v) in leaves.iter().enumerate() {
+            let k = self.key(v);
+            let (x, y, s) = (k.x() >> shift, k.y() >> shift, k.side() >> shift);
+            let h = s / 2;
+            let sd = &sides[i];
+            let steiner = sd.finer.iter().any(|&f| f);
+            let mut own = vec![[x, y]];
+            if sd.finer[S] {
+                own.push([x + h, y]);
+            }
+            if sd.finer[W] {
+                own.push([x, y + h]);
+            }
+            if steiner {
+                own.push([x + h, y + h]);
+            }
+            if sd.border[E] {
+                own.push([x + s, y]);
+            }
+            if sd.border[N] {
+                own.push([x, y + s]);
+            }
+            if sd.border[E] && sd.border[N] {
+                own.push([x + s, y + s]);
+            }
+            for p in own {
+                index.insert(p, mesh.vertices.len() as u32);
+                mesh.vertices.push(p);
+            }
+        }
+
+        // Labels (feature + 1, or 0) of the piece of each leaf touching its E and its N side.
+        let mut labels: HashMap<NodeId, [u32; 2]> = HashMap::new();
+        for &v in &leaves {
+            let k = self.key(v);
+            let seed = if k.level() == layout.size_log2() {
+                cell_of(k).and_then(crate::mesh::seed_labels)
+            } else {
+                None
+            };
+            let lab = seed.unwrap_or_else(|| {
+                // Take the label across the west side at the bottom row, or the south side.
+                let from = |d: Dir, cell: Option<Key>, piece: usize| {
+                    let mu = self.neighbor(v, d)?;
+                    let w = self.descend(mu, cell?);
+                    labels.get(&w).map(|l| [l[piece]; 2])
+                };
+                let west = k.neighbour(Dir::W).map(|n| n.last_cell());
+                let west_cell = west.map(|c| {
+                    Key::new(c.x(), k.y(), MAX_LEVEL).expect("a finest cell is always valid")
+                });
+                from(Dir::W, west_cell, 0)
+                    .or_else(|| {
+                        let south = k.neighbour(Dir::S).map(|n| {
+                            let c = n.last_cell();
+                            Key::new(k.x(), c.y(), MAX_LEVEL)
+                                .expect("a finest cell is always valid")
+                        });
+                        from(Dir::S, south, 1)
+                    })
+                    .unwrap_or([0, 0])
+            });
+            labels.insert(v, lab);
+        }
+
+        // Triangles and boundary edges, leaf by leaf as the linear pipeline emits them.
+        let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
+        let material = |lab: u32| {
+            if lab == 0 {
+                0
+            } else {
+                materials[lab as usize - 1]
+            }
+        };
+        for (i, &v) in leaves.iter().enumerate() {
+            let k = self.key(v);
+            let (x, y, s) = (k.x() >> shift, k.y() >> shift, k.side() >> shift);
+            let h = s / 2;
+            let sd = &sides[i];
+            let at = |p: [u32; 2]| index[&p];
+            let (sw, se, ne, nw) = (
+                at([x, y]),
+                at([x + s, y]),
+                at([x + s, y + s]),
+                at([x, y + s]),
+            );
+            let cell = if k.level() == layout.size_log2() {
+                cell_of(k)
+            } else {
+                None
+            };
+            let mut tri = |a, b, c, r| {
+                mesh.triangles.extend([a, b, c]);
+                mesh.regions.push(r);
+            };
+            let mut boundary = Vec::new();
+            if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
+                let inner = material(feat + 1);
+                let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
+                if slash {
+                    tri(sw, se, ne, lower);
+                    tri(sw, ne, nw, upper);
+                    boundary.push((sw, ne, feat + 1));
+                } else {
+                    tri(sw, se, nw, lower);
+                    tri(se, ne, nw, upper);
+                    boundary.push((se, nw, feat + 1));
+                }
+            } else if !sd.finer.iter().any(|&f| f) {
+                let r = material(labels[&v][0]);
+                tri(sw, se, ne, r);
+                tri(sw, ne, nw, r);
+            } else {
+                let r = material(labels[&v][0]);
+                let c = at([x + h, y + h]);
+                let mut ring = vec![sw];
+                if sd.finer[S] {
+                    ring.push(at([x + h, y]));
+                }
+                ring.push(se);
+                if sd.finer[E] {
+                    ring.push(at([x + s, y + h]));
+                }
+                ring.push(ne);
+                if sd.finer[N] {
+                    ring.push(at([x + h, y + s]));
+                }
+                ring.push(nw);
+                if sd.finer[W] {
+                    ring.push(at([x, y + h]));
+                }
+                for t in 0..ring.len() {
+                    tri(c, ring[t], ring[(t + 1) % ring.len()], r);
+                }
+            }
+            let corners = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
+            if let Some(ci) = cell {
+                for side in [S, E, N, W] {
+                    let emits = side == S || side == W || sd.border[side];
+                    if emits && ci.sides[side] != 0 {
+                        let (a, b) = corners[side];
+                        boundary.push((a, b, ci.sides[side] >> 1));
+                    }
+                }
+            }
+            for side in [S, E, N, W] {
+                if sd.border[side] {
+                    let (a, b) = corners[side];
+                    boundary.push((a, b, BORDER_TAG));
+                }
+            }
+            for (a, b, t) in boundary {
+                mesh.boundary_edges.extend([a, b]);
+                mesh.boundary_tags.push(t);
+            }
+        }
+        mesh
+    }
+}

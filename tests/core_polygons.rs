@@ -1,0 +1,115 @@
+//! The polygon quadtree and its balance: linear against the pointer tree on random valid
+//! layouts, and the structural properties of the build.
+
+mod common;
+
+use common::arb_layout;
+use mortonmesh::pointer::PointerTree;
+use mortonmesh::{Balance, Dir, Layout, LinearTree, MAX_LEVEL};
+use proptest::prelude::*;
+
+/// The build's rule, checked leaf by leaf against the geometry: a leaf touches the boundary only
+/// if it is a unit square, and its parent touches it.
+fn check_split_rule(l: &Layout, t: &LinearTree) {
+    let shift = MAX_LEVEL - l.size_log2();
+    let edges: Vec<_> = l.edges().collect();
+    let meets = |k: mortonmesh::Key| {
+        let (x0, y0, s) = (
+            (k.x() >> shift) as i64,
+            (k.y() >> shift) as i64,
+            (k.side() >> shift) as i64,
+        );
+        edges.iter().any(|e| {
+            // Exact closed segment / closed box test (octilinear: sample the lattice points).
+            let (dx, dy) = ((e.b[0] - e.a[0]).signum(), (e.b[1] - e.a[1]).signum());
+            let n = (e.b[0] - e.a[0]).abs().max((e.b[1] - e.a[1]).abs());
+            (0..=n).any(|i| {
+                let (x, y) = (e.a[0] + i * dx, e.a[1] + i * dy);
+                x >= x0 && x <= x0 + s && y >= y0 && y <= y0 + s
+            }) || (0..n).any(|i| {
+                // Midpoints of diagonal steps (a step can cross a box corner region).
+                let (x2, y2) = (2 * e.a[0] + (2 * i + 1) * dx, 2 * e.a[1] + (2 * i + 1) * dy);
+                x2 >= 2 * x0 && x2 <= 2 * (x0 + s) && y2 >= 2 * y0 && y2 <= 2 * (y0 + s)
+            })
+        })
+    };
+    for &k in t.leaves() {
+        if k.level() < l.size_log2() {
+            assert!(!meets(k), "leaf {k:?} meets the boundary but was not split");
+        }
+        if let Some(p) = k.parent() {
+            assert!(meets(p), "leaf {k:?}'s parent does not meet the boundary");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(150))]
+
+    #[test]
+    fn polygon_tree_linear_equals_pointer(l in arb_layout(6, 12)) {
+        let lin = LinearTree::from_layout(&l);
+        lin.validate().unwrap();
+        let ptr = PointerTree::from_layout(&l);
+        let pl = ptr.leaves();
+        prop_assert_eq!(lin.leaves(), pl.as_slice());
+        check_split_rule(&l, &lin);
+        for kind in [Balance::Edge, Balance::Corner] {
+            let lb = lin.balance(kind);
+            let mut pb = ptr.clone();
+            pb.balance(kind);
+            let pbl = pb.leaves();
+            prop_assert_eq!(lb.leaves(), pbl.as_slice());
+            prop_assert!(lb.is_balanced(kind));
+            prop_assert_eq!(&lb.balance(kind), &lb);
+        }
+    }
+
+    #[test]
+    fn polygon_tree_neighbours_linear_equals_pointer(l in arb_layout(5, 8)) {
+        let t = LinearTree::from_layout(&l).balance(Balance::Edge);
+        let p = PointerTree::from_leaves(t.size_log2(), t.leaves()).unwrap();
+        let ids = p.leaf_ids();
+        let pos: std::collections::HashMap<u32, usize> = ids.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+        for (i, &id) in ids.iter().enumerate() {
+            for d in Dir::ALL {
+                let lin = t.neighbours(i, d).to_vec();
+                let ptr: Vec<usize> = p.neighbour_leaves(id, d).iter().map(|v| pos[v]).collect();
+                prop_assert_eq!(lin, ptr);
+            }
+        }
+    }
+
+    #[test]
+    fn tree_size_is_linear_in_perimeter(l in arb_layout(7, 16)) {
+        // Theorem 4's counting: O(p(S) log U) leaves; here at most 4 per unit of perimeter per level, plus one.
+        let t = LinearTree::from_layout(&l).balance(Balance::Edge);
+        let bound = 1 + 16 * (l.perimeter_steps() as usize + 1) * (l.size_log2() as usize + 1);
+        prop_assert!(t.len() <= bound, "{} leaves > {}", t.len(), bound);
+    }
+}
+
+#[test]
+fn generated_board_linear_equals_pointer_and_threads() {
+    let l = mortonmesh::board(9, 60, 3);
+    let lin = LinearTree::from_layout(&l);
+    assert_eq!(
+        lin.leaves(),
+        PointerTree::from_layout(&l).leaves().as_slice()
+    );
+    let run = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| {
+                let t = LinearTree::from_layout(&l);
+                (t.balance(Balance::Edge), t.balance(Balance::Corner))
+            })
+    };
+    let (a, b) = (run(1), run(4));
+    assert_eq!(a, b);
+    let mut p = PointerTree::from_layout(&l);
+    p.balance(Balance::Edge);
+    assert_eq!(a.0.leaves(), p.leaves().as_slice());
+}
