@@ -41,7 +41,10 @@ pub use build::PointTree;
 pub use error::Error;
 pub use generate::{board, board_for_leaves, MAX_COMPONENTS};
 pub use geom::{Edge, Feature, Layout, Point, Polygon};
-pub use io::{physical_names, write_mesh, write_mesh_file, Format, SVG_MAX_TRIANGLES};
+pub use io::{
+    physical_names, write_file_atomically, write_geojson, write_mesh, write_mesh_file, Format,
+    SVG_MAX_TRIANGLES,
+};
 pub use key::{Dir, Key, MAX_LEVEL};
 pub use mesh::{Mesh, BORDER_TAG};
 pub use tree::{LinearTree, SideNeighbours};

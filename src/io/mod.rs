@@ -11,6 +11,7 @@
 //! synced.
 
 mod atomic;
+mod geojson;
 mod msh;
 mod svg;
 mod vtu;
@@ -24,6 +25,7 @@ use crate::geom::Layout;
 use crate::key::MAX_LEVEL;
 use crate::mesh::{Mesh, BORDER_TAG};
 
+pub use geojson::write_geojson;
 pub use svg::SVG_MAX_TRIANGLES;
 
 /// Size of the output buffer.
@@ -217,6 +219,19 @@ pub fn write_mesh_file(
     atomic::write_atomically(path, |file| {
         let mut out = BufWriter::with_capacity(BUF, file);
         write_checked(mesh, layout, format, &mut out)?;
+        out.flush().map_err(stream_error)
+    })
+}
+
+/// Writes a file whole or not at all: `fill` writes into a buffered temporary file beside
+/// `path`, which is synced and renamed to `path` only if `fill` succeeds.
+pub fn write_file_atomically(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> Result<(), Error>,
+) -> Result<(), Error> {
+    atomic::write_atomically(path, |file| {
+        let mut out = BufWriter::with_capacity(BUF, file);
+        fill(&mut out)?;
         out.flush().map_err(stream_error)
     })
 }
