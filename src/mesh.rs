@@ -79,33 +79,46 @@ struct Owned {
     count: u32,
 }
 
-#[inline]
-fn owned(flags: u8) -> Owned {
-    let steiner = flags & 15 != 0;
-    let east_border = flags & BORDER[E] != 0;
-    let north_border = flags & BORDER[N] != 0;
-    let mut n = 1;
-    let mut take = |present: bool| {
-        let at = n;
-        n += present as u32;
-        at
-    };
-    let s_mid = take(flags & FINER[S] != 0);
-    let w_mid = take(flags & FINER[W] != 0);
-    let centre = take(steiner);
-    let se = take(east_border);
-    let nw = take(north_border);
-    let ne = take(east_border && north_border);
-    Owned {
-        s_mid,
-        w_mid,
-        centre,
-        se,
-        nw,
-        ne,
-        count: n,
-    }
+const fn has(flags: u8, bit: u8) -> u32 {
+    (flags & bit != 0) as u32
 }
+
+/// [`Owned`] for every flag byte, computed at compile time.
+const OWNED: [Owned; 256] = {
+    let mut t = [Owned {
+        s_mid: 0,
+        w_mid: 0,
+        centre: 0,
+        se: 0,
+        nw: 0,
+        ne: 0,
+        count: 0,
+    }; 256];
+    let mut f = 0;
+    while f < 256 {
+        let flags = f as u8;
+        let east_border = has(flags, BORDER[E]);
+        let north_border = has(flags, BORDER[N]);
+        let s_mid = 1;
+        let w_mid = s_mid + has(flags, FINER[S]);
+        let centre = w_mid + has(flags, FINER[W]);
+        let se = centre + (flags & 15 != 0) as u32;
+        let nw = se + east_border;
+        let ne = nw + north_border;
+        let count = ne + east_border * north_border;
+        t[f] = Owned {
+            s_mid,
+            w_mid,
+            centre,
+            se,
+            nw,
+            ne,
+            count,
+        };
+        f += 1;
+    }
+    t
+};
 
 /// Everything the passes share.
 struct Ctx<'a> {
@@ -127,7 +140,7 @@ impl Ctx<'_> {
 
     #[inline]
     fn owned(&self, i: usize) -> Owned {
-        owned(self.flags[i])
+        OWNED[self.flags[i] as usize]
     }
 
     /// The boundary record of leaf `i`, advancing the merge cursor `c`.
