@@ -444,26 +444,29 @@ impl Out<'_> {
 }
 
 impl Ctx<'_> {
-    /// Region labels (feature + 1, or 0) per leaf: the piece touching the E side and the piece
-    /// touching the N side (equal unless the leaf is a cut cell).
-    fn labels(&self) -> Vec<[u32; 2]> {
+    /// Region labels (feature + 1, or 0) per leaf, in one sequential pass in Morton order: a
+    /// boundary cell is labelled from its record, any other leaf was pushed its label by the
+    /// earlier leaf whose east or north link reaches it. (For a cut cell the stored label is
+    /// meaningless; its two triangles take theirs from the record.)
+    fn labels(&self) -> Vec<u32> {
         let n = self.leaves.len();
-        let mut lab = vec![[NONE; 2]; n];
+        let mut lab = vec![0u32; n];
+        let mut done = bitvec::bitvec![0; n];
         let mut c = 0;
         for i in 0..n {
-            if let Some(seed) = self.cell(i, &mut c).and_then(seed_labels) {
-                lab[i] = seed;
-            } else if lab[i][0] == NONE {
-                // Only the leaf at the origin has no earlier neighbour; it is outside.
-                lab[i] = [0, 0];
-            }
-            let [le, ln] = lab[i];
-            let (e, no) = (self.east[i], self.north[i]);
-            if e != NONE && lab[e as usize][0] == NONE {
-                lab[e as usize] = [le, le];
-            }
-            if no != NONE && lab[no as usize][0] == NONE {
-                lab[no as usize] = [ln, ln];
+            // The pieces touching the E and the N side. Only the leaf at the origin has no
+            // earlier neighbour; it is outside.
+            let [le, ln] = match self.cell(i, &mut c).and_then(seed_labels) {
+                Some(seed) => seed,
+                None if done[i] => [lab[i]; 2],
+                None => [0, 0],
+            };
+            lab[i] = le;
+            for (j, l) in [(self.east[i], le), (self.north[i], ln)] {
+                if j != NONE && !done[j as usize] {
+                    lab[j as usize] = l;
+                    done.set(j as usize, true);
+                }
             }
         }
         lab
@@ -492,7 +495,7 @@ impl Ctx<'_> {
         i: usize,
         cell: Option<&CellInfo>,
         vbase: &[u32],
-        labels: &[[u32; 2]],
+        labels: &[u32],
         material: &impl Fn(u32) -> u32,
         shift: u32,
         out: &mut Out<'_>,
@@ -588,11 +591,11 @@ impl Ctx<'_> {
                 out.edge(se, nw, feat + 1);
             }
         } else if !steiner {
-            let r = material(labels[i][0]);
+            let r = material(labels[i]);
             out.tri(sw, se, ne, r);
             out.tri(sw, ne, nw, r);
         } else {
-            let r = material(labels[i][0]);
+            let r = material(labels[i]);
             let c = base + own.centre;
             let mut ring = [0u32; 8];
             let mut m = 0;
