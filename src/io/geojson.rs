@@ -42,7 +42,11 @@ fn emit<W: Write>(layout: &Layout, w: &mut W) -> std::io::Result<()> {
             w,
             r#"{{"type":"Feature","properties":{{"name":{name},"material":{}}},"geometry":{{"type":"{}","coordinates":"#,
             f.material,
-            if f.polygons.len() == 1 { "Polygon" } else { "MultiPolygon" }
+            if f.polygons.len() == 1 {
+                "Polygon"
+            } else {
+                "MultiPolygon"
+            }
         )?;
         let multi = f.polygons.len() != 1;
         if multi {
