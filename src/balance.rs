@@ -68,9 +68,8 @@ const MASK_DIRS: [Dir; 8] = [
     Dir::NE,
 ];
 
-/// Union of two sorted, duplicate-free slices.
-fn union(a: &[Key], b: &[Key]) -> Vec<Key> {
-    let mut out = Vec::with_capacity(a.len() + b.len());
+/// Union of two sorted, duplicate-free slices, sequentially.
+fn union_seq(a: &[Key], b: &[Key], out: &mut Vec<Key>) {
     let (mut i, mut j) = (0, 0);
     while i < a.len() && j < b.len() {
         let (x, y) = (a[i], b[j]);
@@ -80,25 +79,117 @@ fn union(a: &[Key], b: &[Key]) -> Vec<Key> {
     }
     out.extend_from_slice(&a[i..]);
     out.extend_from_slice(&b[j..]);
-    out
+}
+
+/// Below this many keys, the parallel steps run sequentially.
+const PAR_MIN: usize = 1 << 15;
+
+/// Union of two sorted, duplicate-free slices: merged in parallel pieces cut at keys of the
+/// longer slice (equal keys of the other slice go to the same piece, so no duplicate survives).
+fn union(a: &[Key], b: &[Key]) -> Vec<Key> {
+    let (a, b) = if a.len() >= b.len() { (a, b) } else { (b, a) };
+    if a.len() + b.len() < PAR_MIN {
+        let mut out = Vec::with_capacity(a.len() + b.len());
+        union_seq(a, b, &mut out);
+        return out;
+    }
+    let pieces = 4 * rayon::current_num_threads();
+    let cuts: Vec<(usize, usize)> = (0..=pieces)
+        .map(|p| {
+            let i = a.len() * p / pieces;
+            let j = match p {
+                0 => 0,
+                _ if i == a.len() => b.len(),
+                _ => b.partition_point(|&k| k < a[i]),
+            };
+            (i, j)
+        })
+        .collect();
+    let parts: Vec<Vec<Key>> = cuts
+        .par_windows(2)
+        .map(|w| {
+            let ((i0, j0), (i1, j1)) = (w[0], w[1]);
+            let mut out = Vec::with_capacity(i1 - i0 + j1 - j0);
+            union_seq(&a[i0..i1], &b[j0..j1], &mut out);
+            out
+        })
+        .collect();
+    parts.concat()
 }
 
 /// The distinct parents of a sorted key slice (all at one level ≥ 1), each with the mask of
-/// directions its present children need.
+/// directions its present children need. Parallel over chunks; a parent cut by a chunk border
+/// is merged back.
 fn parents_with_masks(keys: &[Key], kind: Balance) -> (Vec<Key>, Vec<u8>) {
-    let mut ps: Vec<Key> = Vec::with_capacity(keys.len() / 2 + 1);
-    let mut masks: Vec<u8> = Vec::with_capacity(keys.len() / 2 + 1);
-    for k in keys {
-        let p = k.parent_unchecked();
-        let m = outward_mask(k.child_index(), kind);
-        if ps.last() == Some(&p) {
-            *masks.last_mut().expect("pushed with ps") |= m;
-        } else {
-            ps.push(p);
-            masks.push(m);
+    let chunk = |keys: &[Key]| {
+        let mut ps: Vec<Key> = Vec::with_capacity(keys.len() / 2 + 1);
+        let mut masks: Vec<u8> = Vec::with_capacity(keys.len() / 2 + 1);
+        for k in keys {
+            let p = k.parent_unchecked();
+            let m = outward_mask(k.child_index(), kind);
+            match (ps.last(), masks.last_mut()) {
+                (Some(&last), Some(lm)) if last == p => *lm |= m,
+                _ => {
+                    ps.push(p);
+                    masks.push(m);
+                }
+            }
         }
+        (ps, masks)
+    };
+    if keys.len() < PAR_MIN {
+        return chunk(keys);
+    }
+    let parts: Vec<(Vec<Key>, Vec<u8>)> = keys.par_chunks(PAR_MIN).map(chunk).collect();
+    let mut ps = Vec::with_capacity(keys.len() / 2 + 1);
+    let mut masks: Vec<u8> = Vec::with_capacity(keys.len() / 2 + 1);
+    for (p, m) in parts {
+        let skip = match (ps.last(), p.first()) {
+            (Some(a), Some(b)) if a == b => {
+                if let (Some(lm), Some(&fm)) = (masks.last_mut(), m.first()) {
+                    *lm |= fm;
+                }
+                1
+            }
+            _ => 0,
+        };
+        ps.extend_from_slice(&p[skip..]);
+        masks.extend_from_slice(&m[skip..]);
     }
     (ps, masks)
+}
+
+/// Parents of the leaves, bucketed by the parents' level, each bucket sorted and distinct.
+fn leaf_parents_by_level(leaves: &[Key], depth: usize) -> Vec<Vec<Key>> {
+    let chunk = |leaves: &[Key]| {
+        let mut by: Vec<Vec<Key>> = vec![Vec::new(); depth];
+        for &k in leaves {
+            let l = k.level() as usize;
+            if l > 0 {
+                let p = k.parent_unchecked();
+                let v = &mut by[l - 1];
+                if v.last() != Some(&p) {
+                    v.push(p);
+                }
+            }
+        }
+        by
+    };
+    if leaves.len() < PAR_MIN {
+        return chunk(leaves);
+    }
+    let parts: Vec<Vec<Vec<Key>>> = leaves.par_chunks(PAR_MIN).map(chunk).collect();
+    (0..depth)
+        .into_par_iter()
+        .map(|l| {
+            let mut v: Vec<Key> = Vec::with_capacity(parts.iter().map(|p| p[l].len()).sum());
+            for p in &parts {
+                let skip = (v.last().is_some() && v.last() == p[l].first()) as usize;
+                v.extend_from_slice(&p[l][skip..]);
+            }
+            v
+        })
+        .collect()
 }
 
 /// The neighbours that `ps` (with their direction masks) need and that `existing` lacks,
@@ -110,18 +201,20 @@ fn missing_neighbours(ps: &[Key], masks: &[u8], existing: &[Key]) -> Vec<Key> {
         .zip(masks.par_chunks(CHUNK))
         .flat_map_iter(|(ps, masks)| {
             let mut out = Vec::new();
-            let mut cur = existing.partition_point(|&k| k < ps[0]);
+            // One search cursor per direction: the neighbours of consecutive parents in one
+            // direction are close to each other in Morton order, so each gallop is short.
+            let start = existing.partition_point(|&k| k < ps[0]);
+            let mut hints = [start; 8];
             for (&p, &mask) in ps.iter().zip(masks) {
-                while existing[cur] < p {
-                    cur += 1;
-                }
                 for (bit, &d) in MASK_DIRS.iter().enumerate() {
                     if mask & (1 << bit) == 0 {
                         continue;
                     }
                     if let Some(n) = p.neighbour(d) {
-                        // The neighbour is near p in Morton order: gallop from p's position.
-                        let found = n >= existing[0] && existing[gallop(existing, cur, n)] == n;
+                        let found = n >= existing[0] && {
+                            hints[bit] = gallop(existing, hints[bit], n);
+                            existing[hints[bit]] == n
+                        };
                         if !found {
                             out.push(n);
                         }
@@ -139,18 +232,7 @@ fn missing_neighbours(ps: &[Key], masks: &[u8], existing: &[Key]) -> Vec<Key> {
 /// The internal-node sets of the balanced tree, `sets[m]` sorted, for levels `0..depth`.
 fn internal_sets(tree: &LinearTree, kind: Balance, stats: &mut BalanceStats) -> Vec<Vec<Key>> {
     let depth = tree.depth() as usize;
-    // Parents of the leaves, bucketed by the parents' level (sorted, as the leaves are).
-    let mut from_leaves: Vec<Vec<Key>> = vec![Vec::new(); depth];
-    for &k in tree.leaves() {
-        let l = k.level() as usize;
-        if l > 0 {
-            let p = k.parent_unchecked();
-            let v = &mut from_leaves[l - 1];
-            if v.last() != Some(&p) {
-                v.push(p);
-            }
-        }
-    }
+    let mut from_leaves = leaf_parents_by_level(tree.leaves(), depth);
     let mut sets: Vec<Vec<Key>> = vec![Vec::new(); depth];
     // Keys held in from_leaves and sets, for the transient-memory report.
     let mut held = from_leaves.iter().map(|v| v.len()).sum::<usize>();

@@ -113,3 +113,26 @@ fn generated_board_linear_equals_pointer_and_threads() {
     p.balance(Balance::Edge);
     assert_eq!(a.0.leaves(), p.leaves().as_slice());
 }
+
+#[test]
+fn large_board_parallel_paths_match_pointer() {
+    // Big enough (~5e5 leaves) for every parallel step of build and balance to split its work.
+    let l = mortonmesh::board(11, 300, 9);
+    let run = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| {
+                let t = LinearTree::from_layout(&l);
+                (t.balance(Balance::Edge), t.balance(Balance::Corner))
+            })
+    };
+    let (a, b) = (run(1), run(3));
+    assert_eq!(a, b);
+    assert!(a.0.len() > 300_000, "{} leaves", a.0.len());
+    let mut p = PointerTree::from_layout(&l);
+    assert_eq!(LinearTree::from_layout(&l).leaves(), p.leaves().as_slice());
+    p.balance(Balance::Edge);
+    assert_eq!(a.0.leaves(), p.leaves().as_slice());
+}
