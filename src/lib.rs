@@ -28,6 +28,7 @@ mod build;
 mod error;
 mod generate;
 mod geom;
+mod input;
 mod io;
 mod key;
 mod mesh;
@@ -41,6 +42,9 @@ pub use build::PointTree;
 pub use error::Error;
 pub use generate::{board, board_for_leaves, MAX_COMPONENTS};
 pub use geom::{Edge, Feature, Layout, Point, Polygon};
+pub use input::{
+    parse_geojson, parse_layout, read_layout, validate_layout, InputError, InputErrorKind, Site,
+};
 pub use io::{
     physical_names, write_file_atomically, write_geojson, write_mesh, write_mesh_file, Format,
     SVG_MAX_TRIANGLES,

@@ -1,0 +1,568 @@
+//! The command line: argument parsing, the subcommands and their reports.
+
+mod pipeline;
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use rayon::prelude::*;
+
+use mortonmesh::{write_file_atomically, write_geojson, Balance, Error, Format};
+use pipeline::{Engine, Failure, Job, Outcome, Phases};
+
+/// The sample board meshed when no arguments are given (see docs/examples).
+const SAMPLE: &str = include_str!("../../docs/examples/aioc_k1_fcu_100um.geojson");
+const SAMPLE_NAME: &str = "docs/examples/aioc_k1_fcu_100um.geojson (bundled)";
+
+#[derive(Parser)]
+#[command(
+    name = "mortonmesh",
+    version,
+    about = "Quadtree meshes of board layouts (octilinear polygons on an integer grid): \
+             conforming, 45°/90° triangles, fine near copper and coarse far away.",
+    long_about = "Quadtree meshes of board layouts (octilinear polygons on an integer grid): \
+                  conforming, 45°/90° triangles, fine near copper and coarse far away.\n\n\
+                  With no arguments, meshes the bundled sample board and writes board.msh and \
+                  board.svg in the current directory."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum BalanceArg {
+    /// Edge balance (the book's; the default).
+    Edge,
+    /// Edge and corner balance.
+    Corner,
+}
+
+impl From<BalanceArg> for Balance {
+    fn from(b: BalanceArg) -> Balance {
+        match b {
+            BalanceArg::Edge => Balance::Edge,
+            BalanceArg::Corner => Balance::Corner,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum TreeBalanceArg {
+    Edge,
+    Corner,
+    /// The unbalanced quadtree of the polygons.
+    None,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum FormatArg {
+    /// Gmsh MSH 4.1 (ASCII, or binary with --binary).
+    Msh,
+    /// VTK XML unstructured grid (raw binary appended data, or ASCII with --ascii-vtu).
+    Vtu,
+    /// SVG picture.
+    Svg,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Mesh one board (-o, several allowed) or a batch (--out-dir).
+    Mesh {
+        /// Input GeoJSON files.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output file; the format comes from the extension (.msh, .vtu, .svg). Default: the
+        /// input with .msh. Only with a single input.
+        #[arg(short, long = "output")]
+        outputs: Vec<PathBuf>,
+        /// Write MSH files in binary.
+        #[arg(long)]
+        binary: bool,
+        /// Write VTU files in ASCII instead of raw binary.
+        #[arg(long)]
+        ascii_vtu: bool,
+        /// Batch mode: write each input's outputs into this directory.
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
+        /// Formats to write in batch mode (repeatable; default msh).
+        #[arg(long = "format", value_enum)]
+        formats: Vec<FormatArg>,
+        #[arg(long, value_enum, default_value = "edge")]
+        balance: BalanceArg,
+        #[arg(long, value_enum, default_value = "linear")]
+        engine: Engine,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No summary lines, no progress.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Validate inputs only: print OK with counts, or the errors.
+    Check {
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+    },
+    /// Write the leaves, one `x y level` line each in Morton order (x, y: lower-left corner in
+    /// grid units; side = size >> level).
+    Tree {
+        input: PathBuf,
+        #[arg(long, value_enum, default_value = "edge")]
+        balance: TreeBalanceArg,
+        #[arg(long, value_enum, default_value = "linear")]
+        engine: Engine,
+        #[arg(short, long = "output")]
+        output: PathBuf,
+    },
+    /// Time parse, validate, build, balance and mesh (medians over --repeat runs).
+    Bench {
+        input: PathBuf,
+        #[arg(long, value_enum, default_value = "linear")]
+        engine: Engine,
+        #[arg(long, value_enum, default_value = "edge")]
+        balance: BalanceArg,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Also time writing binary MSH to this file (reported apart from the total).
+        #[arg(long)]
+        write: Option<PathBuf>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generate a PCB-like board (pads, vias, traces, pours with holes) as GeoJSON.
+    GenBoard {
+        /// D: the domain is [0, 2^D]².
+        #[arg(long)]
+        size_log2: u32,
+        #[arg(long)]
+        components: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(short, long = "output")]
+        output: PathBuf,
+    },
+}
+
+/// Exit status: 0 success, 1 I/O or internal failure, 2 bad input or usage.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    match cli.command {
+        None => run_sample(),
+        Some(Command::Mesh {
+            inputs,
+            outputs,
+            binary,
+            ascii_vtu,
+            out_dir,
+            formats,
+            balance,
+            engine,
+            threads,
+            quiet,
+        }) => {
+            if let Err(code) = set_threads(threads) {
+                return code;
+            }
+            let style = OutputStyle { binary, ascii_vtu };
+            match out_dir {
+                Some(dir) => {
+                    if !outputs.is_empty() {
+                        return usage("--output and --out-dir cannot be combined");
+                    }
+                    let formats = if formats.is_empty() {
+                        vec![FormatArg::Msh]
+                    } else {
+                        formats
+                    };
+                    run_batch(
+                        &inputs,
+                        &dir,
+                        &formats,
+                        style,
+                        balance.into(),
+                        engine,
+                        quiet,
+                    )
+                }
+                None => {
+                    if inputs.len() > 1 {
+                        return usage("several inputs need --out-dir DIR");
+                    }
+                    if !formats.is_empty() {
+                        return usage("--format is for batch mode (--out-dir); use -o FILE.ext");
+                    }
+                    let input = &inputs[0];
+                    let outputs = if outputs.is_empty() {
+                        vec![input.with_extension("msh")]
+                    } else {
+                        outputs
+                    };
+                    run_single(input, &outputs, style, balance.into(), engine, quiet)
+                }
+            }
+        }
+        Some(Command::Check { inputs }) => run_check(&inputs),
+        Some(Command::Tree {
+            input,
+            balance,
+            engine,
+            output,
+        }) => run_tree(&input, balance, engine, &output),
+        Some(Command::Bench {
+            input,
+            engine,
+            balance,
+            threads,
+            repeat,
+            write,
+            json,
+        }) => {
+            if let Err(code) = set_threads(threads) {
+                return code;
+            }
+            run_bench(&input, engine, balance.into(), repeat.max(1), write, json)
+        }
+        Some(Command::GenBoard {
+            size_log2,
+            components,
+            seed,
+            output,
+        }) => {
+            let layout = mortonmesh::board(size_log2, components, seed);
+            match write_file_atomically(&output, |w| write_geojson(&layout, w)) {
+                Ok(()) => {
+                    eprintln!(
+                        "{}: {} features, {} edges on [0, {}]²",
+                        output.display(),
+                        layout.features().len(),
+                        layout.edge_count(),
+                        layout.size()
+                    );
+                    0
+                }
+                Err(e) => report(&output, &Failure::Io(e)),
+            }
+        }
+    }
+}
+
+fn usage(msg: &str) -> i32 {
+    eprintln!("mortonmesh: {msg}");
+    2
+}
+
+fn set_threads(threads: Option<usize>) -> Result<(), i32> {
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(usage("--threads must be at least 1"));
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("mortonmesh: cannot start {n} threads: {e}");
+            return Err(1);
+        }
+    }
+    Ok(())
+}
+
+/// Prints a failure, prefixed with the file, and returns its exit status.
+fn report(file: &Path, f: &Failure) -> i32 {
+    eprintln!("{}: {}", file.display(), f);
+    f.exit_code()
+}
+
+#[derive(Clone, Copy)]
+struct OutputStyle {
+    binary: bool,
+    ascii_vtu: bool,
+}
+
+impl OutputStyle {
+    fn format_of(self, path: &Path) -> Result<Format, Error> {
+        Ok(match Format::from_path(path)? {
+            Format::Msh if self.binary => Format::MshBinary,
+            Format::Vtu if self.ascii_vtu => Format::VtuAscii,
+            f => f,
+        })
+    }
+
+    fn format(self, f: FormatArg) -> Format {
+        match f {
+            FormatArg::Msh if self.binary => Format::MshBinary,
+            FormatArg::Msh => Format::Msh,
+            FormatArg::Vtu if self.ascii_vtu => Format::VtuAscii,
+            FormatArg::Vtu => Format::Vtu,
+            FormatArg::Svg => Format::Svg,
+        }
+    }
+}
+
+/// A spinner on stderr for big jobs, only when stderr is a terminal.
+fn spinner(show: bool) -> Option<indicatif::ProgressBar> {
+    if !show || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.enable_steady_tick(std::time::Duration::from_millis(100));
+    Some(pb)
+}
+
+fn run_single(
+    input: &Path,
+    outputs: &[PathBuf],
+    style: OutputStyle,
+    balance: Balance,
+    engine: Engine,
+    quiet: bool,
+) -> i32 {
+    let mut targets = Vec::new();
+    for o in outputs {
+        match style.format_of(o) {
+            Ok(f) => targets.push((o.clone(), f)),
+            Err(e) => return report(o, &Failure::Usage(e)),
+        }
+    }
+    let job = Job { balance, engine };
+    let progress = spinner(!quiet && std::fs::metadata(input).is_ok_and(|m| m.len() > 4 << 20));
+    match job.run_file(input, &targets, progress.as_ref()) {
+        Ok(o) => {
+            if let Some(p) = progress {
+                p.finish_and_clear();
+            }
+            if !quiet {
+                eprintln!("{}", o.summary(&input.display().to_string()));
+            }
+            0
+        }
+        Err(f) => {
+            if let Some(p) = progress {
+                p.finish_and_clear();
+            }
+            report(input, &f)
+        }
+    }
+}
+
+fn run_sample() -> i32 {
+    let job = Job {
+        balance: Balance::Edge,
+        engine: Engine::Linear,
+    };
+    let targets = [
+        (PathBuf::from("board.msh"), Format::Msh),
+        (PathBuf::from("board.svg"), Format::Svg),
+    ];
+    match job.run_text(SAMPLE, &targets, None) {
+        Ok(o) => {
+            println!("meshed {SAMPLE_NAME}");
+            println!("{}", o.summary("  board"));
+            println!(
+                "wrote board.msh (Gmsh MSH 4.1) and board.svg; see `mortonmesh --help` for more"
+            );
+            0
+        }
+        Err(f) => report(Path::new(SAMPLE_NAME), &f),
+    }
+}
+
+fn run_batch(
+    inputs: &[PathBuf],
+    dir: &Path,
+    formats: &[FormatArg],
+    style: OutputStyle,
+    balance: Balance,
+    engine: Engine,
+    quiet: bool,
+) -> i32 {
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        eprintln!("{}: {e}", dir.display());
+        return 1;
+    }
+    let job = Job { balance, engine };
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let pb = indicatif::ProgressBar::new(inputs.len() as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} boards {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        pb
+    });
+    let started = Instant::now();
+    let results: Vec<Result<Outcome, Failure>> = inputs
+        .par_iter()
+        .map(|input| {
+            let stem = input.file_stem().unwrap_or(input.as_os_str());
+            let targets: Vec<(PathBuf, Format)> = formats
+                .iter()
+                .map(|&f| {
+                    let f = style.format(f);
+                    (dir.join(stem).with_extension(f.extension()), f)
+                })
+                .collect();
+            let r = job.run_file(input, &targets, None);
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+            r
+        })
+        .collect();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let mut worst = 0;
+    for (input, r) in inputs.iter().zip(&results) {
+        match r {
+            Ok(o) if !quiet => eprintln!("{}", o.summary(&input.display().to_string())),
+            Ok(_) => {}
+            Err(f) => worst = worst.max(report(input, f)),
+        }
+    }
+    if !quiet {
+        let w = inputs
+            .iter()
+            .map(|p| p.display().to_string().len())
+            .max()
+            .unwrap_or(4)
+            .max(4);
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(
+            out,
+            "{:w$}  {:>6}  {:>10}  {:>11}  {:>8}",
+            "file", "status", "leaves", "triangles", "seconds"
+        );
+        for (input, r) in inputs.iter().zip(&results) {
+            let name = input.display().to_string();
+            let _ = match r {
+                Ok(o) => writeln!(
+                    out,
+                    "{name:w$}  {:>6}  {:>10}  {:>11}  {:>8.3}",
+                    "ok",
+                    o.leaves,
+                    o.triangles,
+                    o.phases.total_with_write()
+                ),
+                Err(f) => writeln!(out, "{name:w$}  {:>6}", f.short()),
+            };
+        }
+        let ok = results.iter().filter(|r| r.is_ok()).count();
+        let _ = writeln!(
+            out,
+            "{ok} of {} boards meshed in {:.3} s",
+            results.len(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    worst
+}
+
+fn run_check(inputs: &[PathBuf]) -> i32 {
+    let mut worst = 0;
+    for input in inputs {
+        let t = Instant::now();
+        match pipeline::load(input) {
+            Ok((layout, _)) => {
+                let polygons: usize = layout.features().iter().map(|f| f.polygons.len()).sum();
+                println!(
+                    "{}: OK: {} features, {} polygons, {} edges, U = {} ({:.3} s)",
+                    input.display(),
+                    layout.features().len(),
+                    polygons,
+                    layout.edge_count(),
+                    layout.size(),
+                    t.elapsed().as_secs_f64()
+                );
+            }
+            Err(f) => worst = worst.max(report(input, &f)),
+        }
+    }
+    worst
+}
+
+fn run_tree(input: &Path, balance: TreeBalanceArg, engine: Engine, output: &Path) -> i32 {
+    let layout = match pipeline::load(input) {
+        Ok((l, _)) => l,
+        Err(f) => return report(input, &f),
+    };
+    let balance = match balance {
+        TreeBalanceArg::Edge => Some(Balance::Edge),
+        TreeBalanceArg::Corner => Some(Balance::Corner),
+        TreeBalanceArg::None => None,
+    };
+    let leaves = pipeline::leaves(&layout, engine, balance);
+    let shift = mortonmesh::MAX_LEVEL - layout.size_log2();
+    let written = write_file_atomically(output, |w| {
+        let mut line = String::with_capacity(32);
+        for k in &leaves {
+            line.clear();
+            use std::fmt::Write as _;
+            let _ = writeln!(line, "{} {} {}", k.x() >> shift, k.y() >> shift, k.level());
+            w.write_all(line.as_bytes()).map_err(|e| Error::Write {
+                kind: e.kind(),
+                message: e.to_string(),
+            })?;
+        }
+        Ok(())
+    });
+    match written {
+        Ok(()) => {
+            eprintln!("{}: {} leaves", output.display(), leaves.len());
+            0
+        }
+        Err(e) => report(output, &Failure::Io(e)),
+    }
+}
+
+fn run_bench(
+    input: &Path,
+    engine: Engine,
+    balance: Balance,
+    repeat: usize,
+    write: Option<PathBuf>,
+    json: bool,
+) -> i32 {
+    let text = match std::fs::read_to_string(input) {
+        Ok(t) => t,
+        Err(e) => return report(input, &Failure::Read(e)),
+    };
+    let job = Job { balance, engine };
+    let mut runs: Vec<Outcome> = Vec::with_capacity(repeat);
+    for _ in 0..repeat {
+        let targets: Vec<(PathBuf, Format)> = write
+            .iter()
+            .map(|p| (p.clone(), Format::MshBinary))
+            .collect();
+        match job.run_text(&text, &targets, None) {
+            Ok(o) => runs.push(o),
+            Err(f) => return report(input, &f),
+        }
+    }
+    let med = Phases::median(runs.iter().map(|o| &o.phases));
+    let last = &runs[runs.len() - 1];
+    let report = pipeline::BenchReport::new(engine, repeat, last, &med, text.len());
+    if json {
+        match serde_json::to_string(&report) {
+            Ok(s) => println!("{s}"),
+            Err(e) => {
+                eprintln!("mortonmesh: {e}");
+                return 1;
+            }
+        }
+    } else {
+        println!("{}", report.table());
+    }
+    0
+}

@@ -1,0 +1,369 @@
+//! One board through parse, validate, build, balance, mesh and write, timed phase by phase.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::ValueEnum;
+use serde::Serialize;
+
+use mortonmesh::pointer::PointerTree;
+use mortonmesh::{
+    parse_geojson, validate_layout, write_mesh_file, Balance, Error, Format, InputError, Key,
+    Layout, LinearTree, Mesh,
+};
+
+/// Which quadtree does the work.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// The linear Morton-code quadtree (parallel).
+    Linear,
+    /// The textbook pointer quadtree (sequential), the baseline.
+    Pointer,
+}
+
+/// Why a board failed, and so the exit status.
+#[derive(Debug)]
+pub enum Failure {
+    /// The input file could not be read.
+    Read(std::io::Error),
+    /// The input is not a valid layout.
+    Input(InputError),
+    /// A bad argument (an output name without a known extension, say).
+    Usage(Error),
+    /// Writing an output failed.
+    Io(Error),
+    /// The library refused its own result (a bug).
+    Internal(Error),
+}
+
+impl Failure {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Failure::Input(_) | Failure::Usage(_) => 2,
+            Failure::Read(_) | Failure::Io(_) | Failure::Internal(_) => 1,
+        }
+    }
+
+    /// A word for the batch table.
+    pub fn short(&self) -> &'static str {
+        match self {
+            Failure::Read(_) => "read",
+            Failure::Input(_) => "input",
+            Failure::Usage(_) => "usage",
+            Failure::Io(_) => "write",
+            Failure::Internal(_) => "error",
+        }
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Failure::Read(e) => write!(f, "cannot read: {e}"),
+            Failure::Input(e) => write!(f, "{e}"),
+            Failure::Usage(e) => write!(f, "{e}"),
+            Failure::Io(e) => write!(f, "{e}"),
+            Failure::Internal(e) => write!(f, "internal error: {e}"),
+        }
+    }
+}
+
+/// Seconds per phase.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Phases {
+    pub parse: f64,
+    pub validate: f64,
+    pub build: f64,
+    pub balance: f64,
+    pub mesh: f64,
+    /// Parse through mesh (writing excluded).
+    pub total: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub write: Option<f64>,
+}
+
+impl Phases {
+    fn finish(mut self) -> Phases {
+        self.total = self.parse + self.validate + self.build + self.balance + self.mesh;
+        self
+    }
+
+    pub fn total_with_write(&self) -> f64 {
+        self.total + self.write.unwrap_or(0.0)
+    }
+
+    /// The median of each phase over several runs.
+    pub fn median<'a>(runs: impl Iterator<Item = &'a Phases>) -> Phases {
+        let runs: Vec<&Phases> = runs.collect();
+        let med = |f: &dyn Fn(&Phases) -> f64| {
+            let mut v: Vec<f64> = runs.iter().map(|p| f(p)).collect();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied().unwrap_or(0.0)
+        };
+        let write = runs
+            .iter()
+            .any(|p| p.write.is_some())
+            .then(|| med(&|p| p.write.unwrap_or(0.0)));
+        Phases {
+            parse: med(&|p| p.parse),
+            validate: med(&|p| p.validate),
+            build: med(&|p| p.build),
+            balance: med(&|p| p.balance),
+            mesh: med(&|p| p.mesh),
+            total: med(&|p| p.total),
+            write,
+        }
+    }
+}
+
+/// What one board came to.
+pub struct Outcome {
+    pub leaves_unbalanced: usize,
+    pub leaves: usize,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub phases: Phases,
+    pub bytes_written: u64,
+}
+
+fn ms(s: f64) -> String {
+    format!("{:.1} ms", s * 1e3)
+}
+
+impl Outcome {
+    /// The one-line summary printed after each board.
+    pub fn summary(&self, name: &str) -> String {
+        let p = &self.phases;
+        let mut s = format!(
+            "{name}: {} leaves ({} before balance), {} triangles, {} vertices; parse {}, validate {}, build {}, balance {}, mesh {}",
+            self.leaves,
+            self.leaves_unbalanced,
+            self.triangles,
+            self.vertices,
+            ms(p.parse),
+            ms(p.validate),
+            ms(p.build),
+            ms(p.balance),
+            ms(p.mesh)
+        );
+        if let Some(w) = p.write {
+            s += &format!(
+                ", write {} ({:.1} MB)",
+                ms(w),
+                self.bytes_written as f64 / 1e6
+            );
+        }
+        s
+    }
+}
+
+/// Reads and validates an input file; returns the layout and the parse / validate seconds.
+pub fn load(path: &Path) -> Result<(Layout, [f64; 2]), Failure> {
+    let t = Instant::now();
+    let text = std::fs::read_to_string(path).map_err(Failure::Read)?;
+    let (layout, mut secs) = load_text(&text)?;
+    secs[0] = t.elapsed().as_secs_f64() - secs[1]; // reading counts as parsing
+    Ok((layout, secs))
+}
+
+fn load_text(text: &str) -> Result<(Layout, [f64; 2]), Failure> {
+    let t = Instant::now();
+    let layout = parse_geojson(text).map_err(Failure::Input)?;
+    let parse = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    validate_layout(&layout).map_err(Failure::Input)?;
+    Ok((layout, [parse, t.elapsed().as_secs_f64()]))
+}
+
+/// The leaves of the layout's quadtree, balanced or not, from either engine.
+pub fn leaves(layout: &Layout, engine: Engine, balance: Option<Balance>) -> Vec<Key> {
+    match engine {
+        Engine::Linear => {
+            let t = LinearTree::from_layout(layout);
+            match balance {
+                Some(b) => t.balance(b).into_leaves(),
+                None => t.into_leaves(),
+            }
+        }
+        Engine::Pointer => {
+            let mut p = PointerTree::from_layout(layout);
+            if let Some(b) = balance {
+                p.balance(b);
+            }
+            p.leaves()
+        }
+    }
+}
+
+/// How to mesh a board.
+pub struct Job {
+    pub balance: Balance,
+    pub engine: Engine,
+}
+
+impl Job {
+    pub fn run_file(
+        &self,
+        path: &Path,
+        targets: &[(PathBuf, Format)],
+        spinner: Option<&indicatif::ProgressBar>,
+    ) -> Result<Outcome, Failure> {
+        let t = Instant::now();
+        let text = std::fs::read_to_string(path).map_err(Failure::Read)?;
+        let read = t.elapsed().as_secs_f64();
+        let mut o = self.run_text(&text, targets, spinner)?;
+        o.phases.parse += read;
+        o.phases = o.phases.finish();
+        Ok(o)
+    }
+
+    pub fn run_text(
+        &self,
+        text: &str,
+        targets: &[(PathBuf, Format)],
+        spinner: Option<&indicatif::ProgressBar>,
+    ) -> Result<Outcome, Failure> {
+        let say = |m: &'static str| {
+            if let Some(s) = spinner {
+                s.set_message(m);
+            }
+        };
+        say("parsing and validating");
+        let (layout, [parse, validate]) = load_text(text)?;
+        let mut p = Phases {
+            parse,
+            validate,
+            ..Phases::default()
+        };
+        let timed = |slot: &mut f64, f: &mut dyn FnMut()| {
+            let t = Instant::now();
+            f();
+            *slot = t.elapsed().as_secs_f64();
+        };
+        let (unbalanced, leaves, mesh): (usize, usize, Mesh) = match self.engine {
+            Engine::Linear => {
+                say("building the quadtree");
+                let mut tree = LinearTree::root(0).map_err(Failure::Internal)?;
+                timed(&mut p.build, &mut || {
+                    tree = LinearTree::from_layout(&layout)
+                });
+                let unbalanced = tree.len();
+                say("balancing");
+                timed(&mut p.balance, &mut || tree = tree.balance(self.balance));
+                say("meshing");
+                let mut mesh = Ok(Mesh::default());
+                timed(&mut p.mesh, &mut || mesh = Mesh::from_tree(&layout, &tree));
+                (unbalanced, tree.len(), mesh.map_err(Failure::Internal)?)
+            }
+            Engine::Pointer => {
+                say("building the quadtree");
+                let mut tree = PointerTree::from_points(0, &[]).map_err(Failure::Internal)?;
+                timed(&mut p.build, &mut || {
+                    tree = PointerTree::from_layout(&layout)
+                });
+                let unbalanced = tree.leaf_ids().len();
+                say("balancing");
+                timed(&mut p.balance, &mut || tree.balance(self.balance));
+                say("meshing");
+                let mut mesh = Mesh::default();
+                timed(&mut p.mesh, &mut || mesh = tree.mesh(&layout));
+                (unbalanced, tree.leaf_ids().len(), mesh)
+            }
+        };
+        let mut bytes = 0;
+        if !targets.is_empty() {
+            say("writing");
+            let t = Instant::now();
+            for (path, f) in targets {
+                write_mesh_file(path, &mesh, &layout, *f).map_err(|e| match e {
+                    Error::UnknownFormat { .. } | Error::FormatLimit { .. } => Failure::Usage(e),
+                    e => Failure::Io(e),
+                })?;
+                bytes += std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+            }
+            p.write = Some(t.elapsed().as_secs_f64());
+        }
+        Ok(Outcome {
+            leaves_unbalanced: unbalanced,
+            leaves,
+            vertices: mesh.vertices.len(),
+            triangles: mesh.triangle_count(),
+            phases: p.finish(),
+            bytes_written: bytes,
+        })
+    }
+}
+
+/// The `bench` report (`--json` prints it as one object).
+#[derive(Serialize)]
+pub struct BenchReport {
+    pub engine: Engine,
+    pub threads: usize,
+    pub repeat: usize,
+    pub leaves_unbalanced: usize,
+    pub leaves: usize,
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Medians per phase.
+    pub seconds: Phases,
+    /// Balanced leaves per second through the whole pipeline (parse through mesh).
+    pub leaves_per_second: f64,
+    pub input_bytes: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub write_mb_per_second: Option<f64>,
+}
+
+impl BenchReport {
+    pub fn new(
+        engine: Engine,
+        repeat: usize,
+        last: &Outcome,
+        median: &Phases,
+        input_bytes: usize,
+    ) -> Self {
+        BenchReport {
+            engine,
+            threads: rayon::current_num_threads(),
+            repeat,
+            leaves_unbalanced: last.leaves_unbalanced,
+            leaves: last.leaves,
+            vertices: last.vertices,
+            triangles: last.triangles,
+            seconds: *median,
+            leaves_per_second: last.leaves as f64 / median.total.max(1e-12),
+            input_bytes,
+            write_mb_per_second: median
+                .write
+                .map(|w| last.bytes_written as f64 / 1e6 / w.max(1e-12)),
+        }
+    }
+
+    pub fn table(&self) -> String {
+        let s = &self.seconds;
+        let mut out = format!(
+            "engine {:?}, {} threads, median of {}: {} leaves ({} before balance), {} vertices, {} triangles\n",
+            self.engine, self.threads, self.repeat, self.leaves, self.leaves_unbalanced, self.vertices, self.triangles
+        );
+        let total = s.total.max(1e-12);
+        for (name, v) in [
+            ("parse", s.parse),
+            ("validate", s.validate),
+            ("build", s.build),
+            ("balance", s.balance),
+            ("mesh", s.mesh),
+            ("total", s.total),
+        ] {
+            out += &format!("  {name:9} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
+        }
+        out += &format!(
+            "  {:.2} M leaves/s through parse..mesh",
+            self.leaves_per_second / 1e6
+        );
+        if let (Some(w), Some(r)) = (s.write, self.write_mb_per_second) {
+            out += &format!("\n  write     {w:>10.4} s  ({r:.0} MB/s, binary MSH)");
+        }
+        out
+    }
+}
