@@ -54,7 +54,8 @@ pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
         .par_iter()
         .flat_map_iter(|&(fi, left_inside, r)| {
             let tag = (fi + 1) << 1;
-            let mut out: Vec<Rec> = Vec::new();
+            let steps_total: i64 = crate::geom::ring_edges(r).map(|(a, b)| steps(a, b).1).sum();
+            let mut out: Vec<Rec> = Vec::with_capacity(2 * steps_total as usize);
             for (a, b) in crate::geom::ring_edges(r) {
                 let (st, n) = steps(a, b);
                 for t in 0..n {
@@ -91,7 +92,9 @@ pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
             out
         })
         .collect();
-    recs.par_sort_unstable();
+    // Sort by (cell, field) packed in one integer: the level bits of unit-cell keys are all D,
+    // so the field takes their place.
+    recs.par_sort_unstable_by_key(|r| (r.0.raw() & !31) | r.1 as u64);
     let mut cells: Vec<CellInfo> = Vec::with_capacity(recs.len() / 2 + 1);
     for (k, field, v) in recs {
         if cells.last().map(|c| c.key) != Some(k) {

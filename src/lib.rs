@@ -6,19 +6,38 @@
 //! over the key array. The textbook pointer quadtree ([`pointer`]) stands beside it as the test
 //! oracle and the benchmark baseline.
 //!
+//! The whole pipeline, from a GeoJSON layout to a Gmsh file:
+//!
 //! ```
-//! use mortonmesh::{Balance, Feature, Layout, LinearTree, Polygon};
+//! use mortonmesh::{parse_layout, write_mesh, Balance, Format, LinearTree, Mesh};
 //!
-//! // A 16 × 16 board with one pad.
-//! let pad = Feature { name: "pad".into(), material: 1, polygons: vec![Polygon::rect(3, 3, 7, 5)] };
-//! let layout = Layout::new(4, vec![pad])?;
+//! // A 16 × 16 board with a pad and a chamfered trace end (SPEC's input format).
+//! let layout = parse_layout(r#"{"type": "FeatureCollection", "size": 16, "features": [
+//!   {"type": "Feature", "properties": {"name": "pad", "material": 1},
+//!    "geometry": {"type": "Polygon", "coordinates": [[[3,3],[7,3],[7,5],[3,5],[3,3]]]}},
+//!   {"type": "Feature", "properties": {"name": "trace", "material": 2},
+//!    "geometry": {"type": "Polygon", "coordinates": [[[9,9],[13,9],[14,10],[14,12],[9,12],[9,9]]]}}]}"#)?;
 //!
-//! let tree = LinearTree::from_layout(&layout);   // split where the boundary is
-//! let balanced = tree.balance(Balance::Edge);     // 2:1 across every side
+//! let tree = LinearTree::from_layout(&layout);      // split where the boundary is
+//! let balanced = tree.balance(Balance::Edge);        // 2:1 across every side
 //! assert!(balanced.is_balanced(Balance::Edge));
-//! assert!(balanced.len() >= tree.len());
-//! # Ok::<(), mortonmesh::Error>(())
+//!
+//! let mesh = Mesh::from_tree(&layout, &balanced)?;   // flat buffers, counter-clockwise
+//! mesh.validate(&layout)?;                           // conforming, 45°/90°, regions right
+//! assert_eq!(mesh.regions.len(), mesh.triangles.len() / 3);
+//!
+//! let mut msh = Vec::new();
+//! write_mesh(&mesh, &layout, Format::Msh, &mut msh)?;
+//! assert!(msh.starts_with(b"$MeshFormat\n4.1 0 8\n"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! The pieces: [`Key`] holds all the Morton arithmetic; [`LinearTree`] is the sorted leaf
+//! array with lookup, [`LinearTree::neighbours`], [`LinearTree::side_neighbours`] and
+//! [`LinearTree::balance`]; [`PointTree`] is the book's point quadtree with range queries;
+//! [`Mesh`] is GenerateMesh and its checker; [`parse_layout`] / [`read_layout`] read and fully
+//! validate input; [`write_mesh`] / [`write_mesh_file`] write Gmsh MSH 4.1, VTU and SVG;
+//! [`board`] generates PCB-like layouts. See `docs/ALGORITHM.md` for how it works.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 

@@ -278,7 +278,12 @@ impl Mesh {
                         (Dir::N, &mut *no, FINER[N], FINER[S]),
                     ] {
                         if let Some(nb) = k.neighbour(d) {
-                            let t = gallop(leaves, i, nb.first_cell());
+                            // East of a west child is its sibling, where the next leaf starts.
+                            let t = if d == Dir::E && k.child_index() & 1 == 0 {
+                                i + 1
+                            } else {
+                                gallop(leaves, i, nb.first_cell())
+                            };
                             *link = t as u32;
                             let lt = leaves[t].level();
                             if lt > l {

@@ -1,0 +1,78 @@
+//! Triangulation (vertex numbering, region tags, boundary edges included), linear vs pointer
+//! pipeline, and the MSH writers, on generated boards of about 1e4 .. 1e7 balanced leaves.
+//!
+//! `cargo bench --bench mesh`; `MM_BENCH_MAX=1e6` skips the largest board.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use mortonmesh::pointer::PointerTree;
+use mortonmesh::{board_for_leaves, write_mesh, Balance, Format, LinearTree, Mesh};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn sizes() -> Vec<usize> {
+    let max = std::env::var("MM_BENCH_MAX")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or(1e7) as usize;
+    [10_000, 100_000, 1_000_000, 10_000_000]
+        .into_iter()
+        .filter(|&n| n <= max)
+        .collect()
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+}
+
+fn bench(c: &mut Criterion) {
+    let one = pool(1);
+    let two = pool(2);
+    let mut g = c.benchmark_group("mesh");
+    g.sample_size(10).warm_up_time(Duration::from_secs(1));
+    for n in sizes() {
+        let layout = board_for_leaves(n, 1);
+        let tree = LinearTree::from_layout(&layout).balance(Balance::Edge);
+        g.throughput(Throughput::Elements(tree.len() as u64));
+        for (name, p) in [("linear/1t", &one), ("linear/2t", &two)] {
+            g.bench_with_input(BenchmarkId::new(name, n), &tree, |b, t| {
+                p.install(|| b.iter(|| black_box(Mesh::from_tree(&layout, t).expect("mesh"))))
+            });
+        }
+        if n <= 1_000_000 {
+            let p = PointerTree::from_leaves(tree.size_log2(), tree.leaves()).expect("tree");
+            g.bench_with_input(BenchmarkId::new("pointer", n), &p, |b, p| {
+                b.iter(|| black_box(p.mesh(&layout)))
+            });
+        }
+    }
+    g.finish();
+
+    // Writers, into memory (the file system's speed is measured by `mortonmesh bench --write`).
+    let mut g = c.benchmark_group("write");
+    g.sample_size(10).warm_up_time(Duration::from_secs(1));
+    let layout = board_for_leaves(1_000_000, 1);
+    let mesh = Mesh::from_layout(&layout);
+    for (name, f) in [
+        ("msh-binary", Format::MshBinary),
+        ("msh-ascii", Format::Msh),
+        ("vtu", Format::Vtu),
+    ] {
+        let mut probe = Vec::new();
+        write_mesh(&mesh, &layout, f, &mut probe).expect("write");
+        g.throughput(Throughput::Bytes(probe.len() as u64));
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut out = Vec::with_capacity(probe.len());
+                write_mesh(&mesh, &layout, f, &mut out).expect("write");
+                black_box(out)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
