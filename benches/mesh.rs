@@ -54,7 +54,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("write");
     g.sample_size(10).warm_up_time(Duration::from_secs(1));
     let layout = board_for_leaves(1_000_000, 1);
-    let mesh = Mesh::from_layout(&layout);
+    let mesh = Mesh::from_layout(&layout).expect("mesh");
     for (name, f) in [
         ("msh-binary", Format::MshBinary),
         ("msh-ascii", Format::Msh),

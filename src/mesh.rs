@@ -221,14 +221,17 @@ impl Mesh {
     /// use mortonmesh::{Feature, Layout, Mesh, Polygon};
     /// let pad = Feature { name: "pad".into(), material: 7, polygons: vec![Polygon::rect(1, 1, 3, 2)] };
     /// let layout = Layout::new(2, vec![pad])?;
-    /// let mesh = Mesh::from_layout(&layout);
+    /// let mesh = Mesh::from_layout(&layout)?;
     /// mesh.validate(&layout)?;
     /// assert_eq!(mesh.regions.iter().filter(|&&r| r == 7).count(), 4); // 2 unit squares
     /// # Ok::<(), mortonmesh::Error>(())
     /// ```
-    pub fn from_layout(layout: &Layout) -> Mesh {
+    ///
+    /// Errors only where the mesh would not fit the `u32` indices of its buffers (more than
+    /// about 5 · 10^8 leaves).
+    pub fn from_layout(layout: &Layout) -> Result<Mesh, Error> {
         let tree = LinearTree::from_layout(layout).balance(Balance::Edge);
-        Mesh::from_tree(layout, &tree).expect("the balanced tree of the layout")
+        Mesh::from_tree(layout, &tree)
     }
 
     /// Triangulates `tree`, which must be an edge-balanced refinement of the layout's quadtree

@@ -52,7 +52,7 @@ impl PointerTree {
     /// let layout = Layout::new(3, vec![pad])?;
     /// let mut p = PointerTree::from_layout(&layout);
     /// p.balance(Balance::Edge);
-    /// assert_eq!(p.mesh(&layout), Mesh::from_layout(&layout));
+    /// assert_eq!(p.mesh(&layout), Mesh::from_layout(&layout)?);
     /// # Ok::<(), mortonmesh::Error>(())
     /// ```
     pub fn mesh(&self, layout: &Layout) -> Mesh {

@@ -40,7 +40,7 @@ fn board() -> (Layout, Mesh) {
         feat("say \"hi\"\n<&>", 6, vec![Polygon::rect(56, 56, 60, 60)]),
     ];
     let layout = Layout::new(6, features).unwrap();
-    let mesh = Mesh::from_layout(&layout);
+    let mesh = Mesh::from_layout(&layout).unwrap();
     mesh.validate(&layout).unwrap();
     (layout, mesh)
 }
@@ -70,7 +70,7 @@ const BOARD_CURVES: [(u32, &str); 9] = [
 
 fn small() -> (Layout, Mesh) {
     let l = Layout::new(2, vec![feat("pad", 7, vec![Polygon::rect(1, 1, 3, 2)])]).unwrap();
-    let m = Mesh::from_layout(&l);
+    let m = Mesh::from_layout(&l).unwrap();
     (l, m)
 }
 
@@ -492,7 +492,7 @@ fn msh_small_and_edge_cases() {
 
     // U = 1, no features: two triangles, four border edges.
     let l = Layout::empty(0).unwrap();
-    let m = Mesh::from_layout(&l);
+    let m = Mesh::from_layout(&l).unwrap();
     let f = read_msh(&write(&m, &l, Format::MshBinary));
     check_msh(&f, &m, &[(0, "outside")], &[(0, "border")]);
 
@@ -507,7 +507,7 @@ fn msh_small_and_edge_cases() {
 
     // A feature named "outside" does not take region 0's name.
     let l = Layout::new(3, vec![feat("outside", 1, vec![Polygon::rect(1, 1, 3, 3)])]).unwrap();
-    let m = Mesh::from_layout(&l);
+    let m = Mesh::from_layout(&l).unwrap();
     let f = read_msh(&write(&m, &l, Format::Msh));
     check_msh(
         &f,
@@ -824,7 +824,7 @@ fn output_is_deterministic() {
         let b = write(&m, &l, f);
         assert_eq!(a, b, "{f:?}");
         // Also across a fresh mesh build.
-        let m2 = Mesh::from_layout(&l);
+        let m2 = Mesh::from_layout(&l).unwrap();
         assert_eq!(a, write(&m2, &l, f), "{f:?}");
     }
 }

@@ -12,7 +12,7 @@ fn feat(material: u32, polygons: Vec<Polygon>) -> Feature {
 
 fn mesh(d: u32, features: Vec<Feature>) -> (Layout, Mesh) {
     let l = Layout::new(d, features).unwrap();
-    let m = Mesh::from_layout(&l);
+    let m = Mesh::from_layout(&l).unwrap();
     m.validate(&l).unwrap_or_else(|e| panic!("{e}"));
     (l, m)
 }
@@ -164,6 +164,6 @@ fn validate_rejects_broken_meshes() {
     );
     assert!(broken(&|b| b.vertices[0][0] += 1), "moved vertex");
     // A mesh of the empty layout does not respect the ring.
-    let empty = Mesh::from_layout(&Layout::empty(4).unwrap());
+    let empty = Mesh::from_layout(&Layout::empty(4).unwrap()).unwrap();
     assert!(empty.validate(&l).is_err());
 }

@@ -337,7 +337,8 @@ fn run_single(
         }
     }
     let job = Job { balance, engine };
-    let progress = spinner(!quiet && std::fs::metadata(input).is_ok_and(|m| m.len() > 4 << 20));
+    // A board of about a million leaves or more is a few hundred kilobytes of GeoJSON.
+    let progress = spinner(!quiet && std::fs::metadata(input).is_ok_and(|m| m.len() > 256 << 10));
     match job.run_file(input, &targets, progress.as_ref()) {
         Ok(o) => {
             if let Some(p) = progress {

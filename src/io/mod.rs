@@ -181,7 +181,7 @@ impl Format {
 /// use mortonmesh::{write_mesh, Feature, Format, Layout, Mesh, Polygon};
 /// let pad = Feature { name: "pad".into(), material: 1, polygons: vec![Polygon::rect(1, 1, 3, 2)] };
 /// let layout = Layout::new(2, vec![pad])?;
-/// let mesh = Mesh::from_layout(&layout);
+/// let mesh = Mesh::from_layout(&layout)?;
 /// let mut out = Vec::new();
 /// write_mesh(&mesh, &layout, Format::Msh, &mut out)?;
 /// let text = String::from_utf8(out).unwrap();
