@@ -10,16 +10,8 @@ use mortonmesh::{board_for_leaves, Balance, Dir, Layout, LinearTree};
 use std::hint::black_box;
 use std::time::Duration;
 
-fn sizes() -> Vec<usize> {
-    let max = std::env::var("MM_BENCH_MAX")
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or(1e7) as usize;
-    [10_000, 100_000, 1_000_000, 10_000_000]
-        .into_iter()
-        .filter(|&n| n <= max)
-        .collect()
-}
+mod common;
+use common::{pool, sizes};
 
 fn boards() -> Vec<(usize, Layout, LinearTree)> {
     sizes()
@@ -30,13 +22,6 @@ fn boards() -> Vec<(usize, Layout, LinearTree)> {
             (n, l, t)
         })
         .collect()
-}
-
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool")
 }
 
 /// The pointer tree's all-leaf side neighbours, into the same compressed rows as the linear one.

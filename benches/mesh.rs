@@ -9,23 +9,8 @@ use mortonmesh::{board_for_leaves, write_mesh, Balance, Format, LinearTree, Mesh
 use std::hint::black_box;
 use std::time::Duration;
 
-fn sizes() -> Vec<usize> {
-    let max = std::env::var("MM_BENCH_MAX")
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or(1e7) as usize;
-    [10_000, 100_000, 1_000_000, 10_000_000]
-        .into_iter()
-        .filter(|&n| n <= max)
-        .collect()
-}
-
-fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool")
-}
+mod common;
+use common::{pool, sizes};
 
 fn bench(c: &mut Criterion) {
     let one = pool(1);
