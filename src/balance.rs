@@ -373,13 +373,8 @@ impl LinearTree {
         if self.depth() <= 1 {
             return (self.clone(), stats);
         }
-        let t0 = std::time::Instant::now();
         let sets = internal_sets(self, kind, &mut stats);
-        let t1 = t0.elapsed();
         let leaves = leaves_from_sets(&sets);
-        if std::env::var("MM_TIME").is_ok() {
-            eprintln!("sets {:?} emit {:?}", t1, t0.elapsed() - t1);
-        }
         (
             LinearTree::from_sorted_unchecked(self.size_log2(), leaves),
             stats,
