@@ -143,6 +143,18 @@ impl Ctx<'_> {
         OWNED[self.flags[i] as usize]
     }
 
+    /// Where a side is finer, its second leaf is one level finer too. (The links already saw
+    /// the first leaf of every side; together these make the balance check complete: every
+    /// side is seen from its coarser or equal leaf.)
+    #[inline]
+    fn side_balanced(&self, i: usize) -> bool {
+        let f = self.flags[i];
+        let want = self.leaves[i].level() + 1;
+        let level = |j: u32| self.leaves[j as usize].level();
+        (f & FINER[E] == 0 || level(self.north[self.east[i] as usize]) == want)
+            && (f & FINER[N] == 0 || level(self.east[self.north[i] as usize]) == want)
+    }
+
     /// The boundary record of leaf `i`, advancing the merge cursor `c`.
     #[inline]
     fn cell(&self, i: usize, c: &mut usize) -> Option<&CellInfo> {
@@ -330,8 +342,10 @@ impl Mesh {
                 for (j, slot) in vb.iter_mut().enumerate() {
                     let i = first + j;
                     let cell = ctx.cell(i, &mut c);
-                    if cell.is_some_and(|c| c.diag != 0) && ctx.steiner(i) {
-                        // Cannot happen for a balanced tree of the layout: a cut cell is unit.
+                    if cell.is_some_and(|c| c.diag != 0) && ctx.steiner(i) || !ctx.side_balanced(i)
+                    {
+                        // Neither happens for a balanced tree of the layout: a cut cell is a
+                        // unit square, and a finer side has exactly two leaves.
                         return [u32::MAX; 3];
                     }
                     *slot = t[0];
@@ -345,7 +359,7 @@ impl Mesh {
             .collect();
         if totals.iter().any(|t| t[0] == u32::MAX) {
             return Err(Error::InvalidTree(
-                "a cut cell has finer neighbours: not the layout's tree".into(),
+                "the tree is not edge-balanced, or not a refinement of the layout's".into(),
             ));
         }
         let col = |c: usize| totals.iter().map(|t| t[c]).collect::<Vec<u32>>();
