@@ -130,14 +130,16 @@ fn generated_board_mesh_is_valid_and_thread_independent() {
 #[test]
 fn imbalance_along_a_side_is_refused() {
     // SW quadrant a leaf; east of it, SE's SW child a leaf (one level finer: fine at the corner)
-    // but SE's NW child split again: two levels finer higher up the same side.
+    // but SE's NW child split again: two levels finer higher up the same side. NE is split so
+    // that this is the tree's only imbalance.
     use mortonmesh::Key;
     let q = Key::ROOT.children().unwrap();
     let se = q[1].children().unwrap();
     let mut leaves = vec![q[0], se[0], se[1]];
     leaves.extend(se[2].children().unwrap());
     leaves.push(se[3]);
-    leaves.extend(&q[2..]);
+    leaves.push(q[2]);
+    leaves.extend(q[3].children().unwrap());
     let t = LinearTree::from_leaves(3, leaves).unwrap();
     assert!(!t.is_balanced(Balance::Edge));
     let l = Layout::empty(3).unwrap();
