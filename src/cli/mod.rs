@@ -503,6 +503,9 @@ fn run_tree(input: &Path, balance: TreeBalanceArg, engine: Engine, output: &Path
         TreeBalanceArg::Corner => Some(Balance::Corner),
         TreeBalanceArg::None => None,
     };
+    if let Err(f) = pipeline::check_size(&layout) {
+        return report(input, &f);
+    }
     let leaves = pipeline::leaves(&layout, engine, balance);
     let shift = mortonmesh::MAX_LEVEL - layout.size_log2();
     let written = write_file_atomically(output, |w| {

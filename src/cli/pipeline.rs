@@ -30,6 +30,8 @@ pub enum Failure {
     Read(std::io::Error),
     /// The input is not a valid layout.
     Input(InputError),
+    /// The layout is valid but its mesh would not fit in memory.
+    TooLarge(u64),
     /// A bad argument (an output name without a known extension, say).
     Usage(Error),
     /// Writing an output failed.
@@ -41,7 +43,7 @@ pub enum Failure {
 impl Failure {
     pub fn exit_code(&self) -> i32 {
         match self {
-            Failure::Input(_) | Failure::Usage(_) => 2,
+            Failure::Input(_) | Failure::Usage(_) | Failure::TooLarge(_) => 2,
             Failure::Read(_) | Failure::Io(_) | Failure::Internal(_) => 1,
         }
     }
@@ -51,6 +53,7 @@ impl Failure {
         match self {
             Failure::Read(_) => "read",
             Failure::Input(_) => "input",
+            Failure::TooLarge(_) => "large",
             Failure::Usage(_) => "usage",
             Failure::Io(_) => "write",
             Failure::Internal(_) => "error",
@@ -63,6 +66,13 @@ impl fmt::Display for Failure {
         match self {
             Failure::Read(e) => write!(f, "cannot read: {e}"),
             Failure::Input(e) => write!(f, "{e}"),
+            Failure::TooLarge(p) => write!(
+                f,
+                "the layout's boundaries are {p} grid units long: its quadtree would have about \
+                 {} leaves, more than this program meshes ({MAX_PERIMETER} units at most); use \
+                 a coarser grid",
+                6 * p
+            ),
             Failure::Usage(e) => write!(f, "{e}"),
             Failure::Io(e) => write!(f, "{e}"),
             Failure::Internal(e) => write!(f, "internal error: {e}"),
@@ -177,6 +187,19 @@ fn load_text(text: &str) -> Result<(Layout, [f64; 2]), Failure> {
     Ok((layout, [parse, t.elapsed().as_secs_f64()]))
 }
 
+/// The longest total perimeter (grid units) meshed: the quadtree has about six leaves per unit
+/// of perimeter and the pipeline about 100 bytes per leaf, so this is about 24 GB.
+pub const MAX_PERIMETER: u64 = 40_000_000;
+
+/// Refuses layouts whose quadtree would exhaust memory, before building anything.
+pub fn check_size(layout: &Layout) -> Result<(), Failure> {
+    let p = layout.perimeter_steps();
+    if p > MAX_PERIMETER {
+        return Err(Failure::TooLarge(p));
+    }
+    Ok(())
+}
+
 /// The leaves of the layout's quadtree, balanced or not, from either engine.
 pub fn leaves(layout: &Layout, engine: Engine, balance: Option<Balance>) -> Vec<Key> {
     match engine {
@@ -232,6 +255,7 @@ impl Job {
         };
         say("parsing and validating");
         let (layout, [parse, validate]) = load_text(text)?;
+        check_size(&layout)?;
         let mut p = Phases {
             parse,
             validate,
