@@ -1,0 +1,53 @@
+//! The real boards of `../shared/boards` (copper layers of open-hardware PCBs) through the whole
+//! pipeline, each mesh checked by `Mesh::validate`. Skipped, with a note, where the folder is
+//! missing.
+
+use std::path::PathBuf;
+
+use mortonmesh::pointer::PointerTree;
+use mortonmesh::{read_layout, Balance, LinearTree, Mesh};
+
+fn board(name: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/boards")).join(name);
+    if p.exists() {
+        Some(p)
+    } else {
+        println!("SKIPPED {name}: {} is missing", p.display());
+        None
+    }
+}
+
+#[test]
+fn every_real_board_meshes_validly() {
+    for name in [
+        "aioc_k1_fcu_100um.geojson",
+        "aioc_k1_fcu.geojson",
+        "tinyfpga_bx_fcu.geojson",
+        "corne_cherry_bcu.geojson",
+        "corne_cherry_fcu.geojson",
+    ] {
+        let Some(path) = board(name) else { continue };
+        let layout = read_layout(&path).unwrap_or_else(|e| panic!("{e}"));
+        let tree = LinearTree::from_layout(&layout).balance(Balance::Edge);
+        let mesh = Mesh::from_tree(&layout, &tree).unwrap();
+        mesh.validate(&layout)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(mesh.regions.iter().any(|&r| r != 0), "{name}: no copper");
+    }
+}
+
+#[test]
+fn the_bundled_sample_is_the_same_through_both_engines() {
+    let path = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/docs/examples/aioc_k1_fcu_100um.geojson"
+    ));
+    let layout = read_layout(&path).unwrap();
+    let tree = LinearTree::from_layout(&layout);
+    let mut p = PointerTree::from_layout(&layout);
+    assert_eq!(tree.leaves(), p.leaves().as_slice());
+    let b = tree.balance(Balance::Edge);
+    p.balance(Balance::Edge);
+    assert_eq!(b.leaves(), p.leaves().as_slice());
+    assert_eq!(Mesh::from_tree(&layout, &b).unwrap(), p.mesh(&layout));
+}
