@@ -64,8 +64,8 @@ pub struct Mesh {
 }
 
 // Per-leaf flags: finer sides (S, E, N, W) in bits 0..4, sides on the border of Q in bits 4..8.
-const FINER: [u8; 4] = [1, 2, 4, 8];
-const BORDER: [u8; 4] = [16, 32, 64, 128];
+pub(crate) const FINER: [u8; 4] = [1, 2, 4, 8];
+pub(crate) const BORDER: [u8; 4] = [16, 32, 64, 128];
 const NONE: u32 = u32::MAX;
 
 /// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
@@ -446,7 +446,7 @@ struct Out<'a> {
     nb: usize,
 }
 
-impl Out<'_> {
+impl Sink for Out<'_> {
     #[inline]
     fn tri(&mut self, a: u32, b: u32, c: u32, region: u32) {
         self.ts[3 * self.nt..3 * self.nt + 3].copy_from_slice(&[a, b, c]);
@@ -459,10 +459,25 @@ impl Out<'_> {
         self.bt[self.nb] = tag;
         self.nb += 1;
     }
+}
+
+impl Out<'_> {
     #[inline]
     fn vertex(&mut self, x: u32, y: u32, shift: u32) {
         self.vs[self.nv] = [x >> shift, y >> shift];
         self.nv += 1;
+    }
+}
+
+/// The pointer pipeline appends to the mesh's buffers.
+impl Sink for Mesh {
+    fn tri(&mut self, a: u32, b: u32, c: u32, region: u32) {
+        self.triangles.extend([a, b, c]);
+        self.regions.push(region);
+    }
+    fn edge(&mut self, a: u32, b: u32, tag: u32) {
+        self.boundary_edges.extend([a, b]);
+        self.boundary_tags.push(tag);
     }
 }
 
@@ -672,69 +687,92 @@ impl Ctx<'_> {
             }
         };
 
-        // Triangles.
-        if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
-            let inner = material(feat + 1);
-            let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
-            if slash {
-                out.tri(sw, se, ne, lower);
-                out.tri(sw, ne, nw, upper);
-                out.edge(sw, ne, feat + 1);
-            } else {
-                out.tri(sw, se, nw, lower);
-                out.tri(se, ne, nw, upper);
-                out.edge(se, nw, feat + 1);
-            }
-        } else if !steiner {
-            let r = material(labels[i]);
-            out.tri(sw, se, ne, r);
-            out.tri(sw, ne, nw, r);
-        } else {
-            let r = material(labels[i]);
-            let c = base + own.centre;
-            let mut ring = [0u32; 8];
-            let mut m = 0;
-            let mut push = |v: u32| {
-                ring[m] = v;
-                m += 1;
-            };
-            push(sw);
-            if finer(S) {
-                push(base + own.s_mid);
-            }
-            push(se);
-            if finer(E) {
-                push(vbase[e_mid() as usize]);
-            }
-            push(ne);
-            if finer(N) {
-                push(vbase[n_mid() as usize]);
-            }
-            push(nw);
-            if finer(W) {
-                push(base + own.w_mid);
-            }
-            for t in 0..m {
-                out.tri(c, ring[t], ring[(t + 1) % m], r);
-            }
-        }
+        let vertices = LeafVertices {
+            corners: [sw, se, ne, nw],
+            mids: [
+                finer(S).then(|| base + own.s_mid),
+                finer(E).then(|| vbase[e_mid() as usize]),
+                finer(N).then(|| vbase[n_mid() as usize]),
+                finer(W).then(|| base + own.w_mid),
+            ],
+            centre: steiner.then(|| base + own.centre),
+        };
+        emit_leaf(&vertices, f, cell, labels[i], material, out);
+    }
+}
 
-        // Boundary edges: input segments this cell emits, then the border of Q.
-        let corners = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
-        if let Some(ci) = cell {
-            let m = input_sides(ci, f);
-            for side in [S, E, N, W] {
-                if m & (1 << side) != 0 {
-                    let (a, b) = corners[side];
-                    out.edge(a, b, ci.sides[side] >> 1);
-                }
+/// Where [`emit_leaf`] writes: triangles with their region, boundary edges with their tag.
+pub(crate) trait Sink {
+    fn tri(&mut self, a: u32, b: u32, c: u32, region: u32);
+    fn edge(&mut self, a: u32, b: u32, tag: u32);
+}
+
+/// The mesh vertices of one leaf, by index: corners SW, SE, NE, NW; the midpoints of its finer
+/// sides S, E, N, W; its Steiner centre.
+pub(crate) struct LeafVertices {
+    pub corners: [u32; 4],
+    pub mids: [Option<u32>; 4],
+    pub centre: Option<u32>,
+}
+
+/// The book's three cases for one leaf, then its boundary edges (the input segments this cell
+/// emits, then its sides on the border of Q), in the order both pipelines write them. `flags`
+/// is the leaf's flag byte; `label` its region (feature + 1, or 0) unless it is a cut cell.
+pub(crate) fn emit_leaf(
+    v: &LeafVertices,
+    flags: u8,
+    cell: Option<&CellInfo>,
+    label: u32,
+    material: &impl Fn(u32) -> u32,
+    out: &mut impl Sink,
+) {
+    let [sw, se, ne, nw] = v.corners;
+    if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
+        let inner = material(feat + 1);
+        let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
+        if slash {
+            out.tri(sw, se, ne, lower);
+            out.tri(sw, ne, nw, upper);
+            out.edge(sw, ne, feat + 1);
+        } else {
+            out.tri(sw, se, nw, lower);
+            out.tri(se, ne, nw, upper);
+            out.edge(se, nw, feat + 1);
+        }
+    } else if let Some(c) = v.centre {
+        // The boundary vertices counter-clockwise from SW, each corner followed by the
+        // midpoint of the side after it, if that side is finer.
+        let r = material(label);
+        let mut ring = [0u32; 8];
+        let mut m = 0;
+        for (corner, mid) in v.corners.iter().zip(&v.mids) {
+            for x in std::iter::once(corner).chain(mid) {
+                ring[m] = *x;
+                m += 1;
             }
         }
+        for t in 0..m {
+            out.tri(c, ring[t], ring[(t + 1) % m], r);
+        }
+    } else {
+        let r = material(label);
+        out.tri(sw, se, ne, r);
+        out.tri(sw, ne, nw, r);
+    }
+    let sides = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
+    if let Some(ci) = cell {
+        let m = input_sides(ci, flags);
         for side in [S, E, N, W] {
-            if f & BORDER[side] != 0 {
-                let (a, b) = corners[side];
-                out.edge(a, b, BORDER_TAG);
+            if m & (1 << side) != 0 {
+                let (a, b) = sides[side];
+                out.edge(a, b, ci.sides[side] >> 1);
             }
+        }
+    }
+    for side in [S, E, N, W] {
+        if flags & BORDER[side] != 0 {
+            let (a, b) = sides[side];
+            out.edge(a, b, BORDER_TAG);
         }
     }
 }

@@ -8,13 +8,29 @@ use std::collections::HashMap;
 use crate::boundary::{boundary_cells, CellInfo, E, N, S, W};
 use crate::geom::Layout;
 use crate::key::{Dir, Key, MAX_LEVEL};
-use crate::mesh::{Mesh, BORDER_TAG};
+use crate::mesh::{emit_leaf, LeafVertices, Mesh, BORDER, FINER};
 use crate::pointer::{NodeId, PointerTree};
 
 /// What the neighbour recursion says about one leaf's sides (S, E, N, W).
 struct Sides {
     finer: [bool; 4],
     border: [bool; 4],
+}
+
+impl Sides {
+    /// The same sides as the linear pipeline's flag byte.
+    fn flags(&self) -> u8 {
+        let mut f = 0;
+        for i in 0..4 {
+            if self.finer[i] {
+                f |= FINER[i];
+            }
+            if self.border[i] {
+                f |= BORDER[i];
+            }
+        }
+        f
+    }
 }
 
 impl PointerTree {
@@ -139,7 +155,7 @@ impl PointerTree {
             labels.insert(v, lab);
         }
 
-        // Triangles and boundary edges, leaf by leaf as the linear pipeline emits them.
+        // Triangles and boundary edges, by the book's cases as the linear pipeline applies them.
         let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
         let material = |lab: u32| {
             if lab == 0 {
@@ -165,70 +181,25 @@ impl PointerTree {
             } else {
                 None
             };
-            let mut tri = |a, b, c, r| {
-                mesh.triangles.extend([a, b, c]);
-                mesh.regions.push(r);
+            let mid = |side: usize, p: [u32; 2]| sd.finer[side].then(|| at(p));
+            let vertices = LeafVertices {
+                corners: [sw, se, ne, nw],
+                mids: [
+                    mid(S, [x + h, y]),
+                    mid(E, [x + s, y + h]),
+                    mid(N, [x + h, y + s]),
+                    mid(W, [x, y + h]),
+                ],
+                centre: sd.finer.iter().any(|&f| f).then(|| at([x + h, y + h])),
             };
-            let mut boundary = Vec::new();
-            if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
-                let inner = material(feat + 1);
-                let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
-                if slash {
-                    tri(sw, se, ne, lower);
-                    tri(sw, ne, nw, upper);
-                    boundary.push((sw, ne, feat + 1));
-                } else {
-                    tri(sw, se, nw, lower);
-                    tri(se, ne, nw, upper);
-                    boundary.push((se, nw, feat + 1));
-                }
-            } else if !sd.finer.iter().any(|&f| f) {
-                let r = material(labels[&v][0]);
-                tri(sw, se, ne, r);
-                tri(sw, ne, nw, r);
-            } else {
-                let r = material(labels[&v][0]);
-                let c = at([x + h, y + h]);
-                let mut ring = vec![sw];
-                if sd.finer[S] {
-                    ring.push(at([x + h, y]));
-                }
-                ring.push(se);
-                if sd.finer[E] {
-                    ring.push(at([x + s, y + h]));
-                }
-                ring.push(ne);
-                if sd.finer[N] {
-                    ring.push(at([x + h, y + s]));
-                }
-                ring.push(nw);
-                if sd.finer[W] {
-                    ring.push(at([x, y + h]));
-                }
-                for t in 0..ring.len() {
-                    tri(c, ring[t], ring[(t + 1) % ring.len()], r);
-                }
-            }
-            let corners = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
-            if let Some(ci) = cell {
-                for side in [S, E, N, W] {
-                    let emits = side == S || side == W || sd.border[side];
-                    if emits && ci.sides[side] != 0 {
-                        let (a, b) = corners[side];
-                        boundary.push((a, b, ci.sides[side] >> 1));
-                    }
-                }
-            }
-            for side in [S, E, N, W] {
-                if sd.border[side] {
-                    let (a, b) = corners[side];
-                    boundary.push((a, b, BORDER_TAG));
-                }
-            }
-            for (a, b, t) in boundary {
-                mesh.boundary_edges.extend([a, b]);
-                mesh.boundary_tags.push(t);
-            }
+            emit_leaf(
+                &vertices,
+                sd.flags(),
+                cell,
+                labels[&v][0],
+                &material,
+                &mut mesh,
+            );
         }
         mesh
     }
