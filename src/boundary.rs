@@ -6,7 +6,7 @@
 
 use rayon::prelude::*;
 
-use crate::geom::{signed_area2, steps, Layout, Point};
+use crate::geom::{steps, Layout, Point};
 use crate::key::{Key, MAX_LEVEL};
 
 /// Sides of a cell, in counter-clockwise order from the bottom.
@@ -46,10 +46,7 @@ pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
     let shift = MAX_LEVEL - d;
     let cell = |x: i64, y: i64| Key::from_xy((x as u32) << shift, (y as u32) << shift, d);
     // Rings with their feature and whether their left side is the interior.
-    let rings: Vec<(u32, bool, &[Point])> = layout
-        .rings()
-        .map(|(fi, outer, r)| (fi, outer == (signed_area2(r) > 0), r))
-        .collect();
+    let rings: Vec<(u32, bool, &[Point])> = layout.rings().collect();
     let mut recs: Vec<Rec> = rings
         .par_iter()
         .flat_map_iter(|&(fi, left_inside, r)| {

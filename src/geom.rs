@@ -152,14 +152,15 @@ impl Layout {
         })
     }
 
-    /// Every ring with its feature index and whether it is an outer ring.
+    /// Every ring with its feature index and whether the feature's interior lies left of its
+    /// edges (an outer ring counter-clockwise, or a hole clockwise).
     pub(crate) fn rings(&self) -> impl Iterator<Item = (u32, bool, &[Point])> + '_ {
         self.features.iter().enumerate().flat_map(|(fi, f)| {
             f.polygons.iter().flat_map(move |p| {
-                p.rings
-                    .iter()
-                    .enumerate()
-                    .map(move |(ri, r)| (fi as u32, ri == 0, r.as_slice()))
+                p.rings.iter().enumerate().map(move |(ri, r)| {
+                    let ccw = signed_area2(r) > 0;
+                    (fi as u32, (ri == 0) == ccw, r.as_slice())
+                })
             })
         })
     }
@@ -168,8 +169,8 @@ impl Layout {
     /// (outer rings counter-clockwise, holes clockwise).
     pub(crate) fn interior_left(&self) -> Vec<bool> {
         let mut out = Vec::with_capacity(self.edge_count());
-        for (_, outer, r) in self.rings() {
-            out.extend(std::iter::repeat_n(outer == (signed_area2(r) > 0), r.len()));
+        for (_, left, r) in self.rings() {
+            out.extend(std::iter::repeat_n(left, r.len()));
         }
         out
     }

@@ -30,38 +30,25 @@ pub(super) fn write<W: Write>(mesh: &Mesh, layout: &Layout, w: &mut W) -> io::Re
     let t = mesh.regions.len();
     let outline = t > SVG_MAX_TRIANGLES;
 
-    w.write_all(b"<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"1024\" height=\"1024\" viewBox=\"-")?;
-    put_u64(w, margin)?;
-    w.write_all(b" -")?;
-    put_u64(w, margin)?;
-    w.write_all(b" ")?;
-    put_u64(w, side)?;
-    w.write_all(b" ")?;
-    put_u64(w, side)?;
-    w.write_all(b"\">\n<!-- mortonmesh: U = ")?;
-    put_u64(w, u)?;
-    w.write_all(b", ")?;
-    put_u64(w, t as u64)?;
-    w.write_all(b" triangles, ")?;
-    put_u64(w, mesh.boundary_tags.len() as u64)?;
-    w.write_all(b" boundary edges; y points up -->\n")?;
+    // The header is written once: plain formatting, no need for the streaming helpers.
+    write!(
+        w,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"1024\" height=\"1024\" \
+         viewBox=\"-{margin} -{margin} {side} {side}\">\n\
+         <!-- mortonmesh: U = {u}, {t} triangles, {} boundary edges; y points up -->\n",
+        mesh.boundary_tags.len()
+    )?;
     if outline {
-        w.write_all(b"<!-- mesh too large to draw: ")?;
-        put_u64(w, t as u64)?;
-        w.write_all(b" triangles (limit ")?;
-        put_u64(w, SVG_MAX_TRIANGLES as u64)?;
-        w.write_all(b"); outline only -->\n")?;
+        writeln!(
+            w,
+            "<!-- mesh too large to draw: {t} triangles (limit {SVG_MAX_TRIANGLES}); outline only -->"
+        )?;
     }
     // Background.
-    w.write_all(b"<rect x=\"-")?;
-    put_u64(w, margin)?;
-    w.write_all(b"\" y=\"-")?;
-    put_u64(w, margin)?;
-    w.write_all(b"\" width=\"")?;
-    put_u64(w, side)?;
-    w.write_all(b"\" height=\"")?;
-    put_u64(w, side)?;
-    w.write_all(b"\" fill=\"#ffffff\"/>\n")?;
+    writeln!(
+        w,
+        "<rect x=\"-{margin}\" y=\"-{margin}\" width=\"{side}\" height=\"{side}\" fill=\"#ffffff\"/>"
+    )?;
 
     let y = |v: u32| u - v as u64;
     let point = |w: &mut W, c: u8, i: u32| -> io::Result<()> {
