@@ -1,5 +1,7 @@
 //! The linear tree against the pointer tree and brute force, on point sets and random trees.
 
+mod common;
+
 use mortonmesh::pointer::PointerTree;
 use mortonmesh::{Balance, Dir, Key, LinearTree, PointTree, MAX_LEVEL};
 use proptest::prelude::*;
@@ -228,17 +230,13 @@ fn balance_is_thread_count_independent() {
     }
     let t = LinearTree::from_leaves(14, leaves).unwrap();
     let run = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(|| {
-                (
-                    t.balance(Balance::Edge),
-                    t.balance(Balance::Corner),
-                    t.side_neighbours(),
-                )
-            })
+        common::with_threads(n, || {
+            (
+                t.balance(Balance::Edge),
+                t.balance(Balance::Corner),
+                t.side_neighbours(),
+            )
+        })
     };
     assert_eq!(run(1), run(4));
 }

@@ -98,14 +98,10 @@ fn generated_board_linear_equals_pointer_and_threads() {
         PointerTree::from_layout(&l).leaves().as_slice()
     );
     let run = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(|| {
-                let t = LinearTree::from_layout(&l);
-                (t.balance(Balance::Edge), t.balance(Balance::Corner))
-            })
+        common::with_threads(n, || {
+            let t = LinearTree::from_layout(&l);
+            (t.balance(Balance::Edge), t.balance(Balance::Corner))
+        })
     };
     let (a, b) = (run(1), run(4));
     assert_eq!(a, b);
@@ -119,14 +115,10 @@ fn large_board_parallel_paths_match_pointer() {
     // Big enough (~5e5 leaves) for every parallel step of build and balance to split its work.
     let l = mortonmesh::board(11, 300, 9);
     let run = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(|| {
-                let t = LinearTree::from_layout(&l);
-                (t.balance(Balance::Edge), t.balance(Balance::Corner))
-            })
+        common::with_threads(n, || {
+            let t = LinearTree::from_layout(&l);
+            (t.balance(Balance::Edge), t.balance(Balance::Corner))
+        })
     };
     let (a, b) = (run(1), run(3));
     assert_eq!(a, b);

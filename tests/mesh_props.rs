@@ -111,13 +111,7 @@ fn unbalanced_or_foreign_trees_are_refused() {
 fn generated_board_mesh_is_valid_and_thread_independent() {
     let l = mortonmesh::board(10, 80, 5);
     let t = LinearTree::from_layout(&l).balance(Balance::Edge);
-    let run = |n| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(|| Mesh::from_tree(&l, &t).unwrap())
-    };
+    let run = |n| common::with_threads(n, || Mesh::from_tree(&l, &t).unwrap());
     let m1 = run(1);
     m1.validate(&l).unwrap();
     assert_eq!(m1, run(2));

@@ -535,3 +535,12 @@ pub fn arb_points(max_n: usize) -> impl Strategy<Value = (u32, Vec<[f64; 2]>)> {
         (d, pts)
     })
 }
+
+/// Runs `f` on a fresh rayon pool of `threads` threads (for thread-count independence tests).
+pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+        .install(f)
+}
