@@ -41,34 +41,24 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
-mod balance;
-mod boundary;
-mod build;
 mod error;
-mod generate;
-mod geom;
-mod input;
 mod io;
 mod key;
+mod layout;
 mod mesh;
 pub mod pointer;
-mod pointer_mesh;
 mod tree;
-mod validate;
 
-pub use balance::{Balance, BalanceStats};
-pub use build::PointTree;
 pub use error::Error;
-pub use generate::{board, board_for_leaves, MAX_COMPONENTS};
-pub use geom::{Edge, Feature, Layout, Point, Polygon};
-pub use input::{
-    parse_geojson, parse_layout, read_layout, validate_layout, InputError, InputErrorKind, Site,
-};
 pub use io::{
     physical_names, write_file_atomically, write_geojson, write_mesh, write_mesh_file, Format,
     SVG_MAX_TRIANGLES,
 };
 pub use key::{Dir, Key, MAX_LEVEL};
+pub use layout::{
+    board, board_for_leaves, parse_geojson, parse_layout, read_layout, validate_layout, Edge,
+    Feature, InputError, InputErrorKind, Layout, Point, Polygon, Site, MAX_COMPONENTS,
+};
+pub use mesh::MeshStats;
 pub use mesh::{Mesh, BORDER_TAG};
-pub use tree::{LinearTree, SideNeighbours};
-pub use validate::MeshStats;
+pub use tree::{Balance, BalanceStats, LinearTree, PointTree, SideNeighbours};

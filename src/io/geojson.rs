@@ -3,7 +3,7 @@
 use std::io::Write;
 
 use crate::error::Error;
-use crate::geom::Layout;
+use crate::layout::geom::Layout;
 
 use super::{put_u64, stream_error};
 

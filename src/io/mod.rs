@@ -21,8 +21,8 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use crate::error::Error;
-use crate::geom::Layout;
 use crate::key::MAX_LEVEL;
+use crate::layout::geom::Layout;
 use crate::mesh::{Mesh, BORDER_TAG};
 
 pub use geojson::write_geojson;

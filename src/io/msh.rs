@@ -4,7 +4,7 @@ use std::io::{self, Write};
 
 use super::{put_u64, stream_error, Groups};
 use crate::error::Error;
-use crate::geom::Layout;
+use crate::layout::geom::Layout;
 use crate::mesh::Mesh;
 
 /// Element type codes.

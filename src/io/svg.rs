@@ -3,7 +3,7 @@
 use std::io::{self, Write};
 
 use super::{put_u64, region_names, Groups};
-use crate::geom::Layout;
+use crate::layout::geom::Layout;
 use crate::mesh::{Mesh, BORDER_TAG};
 
 /// The largest mesh [`Format::Svg`](super::Format::Svg) draws triangle by triangle; larger

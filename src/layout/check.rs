@@ -42,7 +42,7 @@ use std::collections::BTreeSet;
 use std::ops::Bound::{Excluded, Unbounded};
 
 use super::error::{InputError, InputErrorKind as K, Site};
-use crate::geom::{signed_area2, Layout, Point};
+use crate::layout::geom::{signed_area2, Layout, Point};
 
 /// Runs the geometric checks of the specification (SPEC, "The quadtree of a set of polygons")
 /// on a layout: every ring has at least 3 vertices and non-zero octilinear edges (as
@@ -72,7 +72,7 @@ pub fn validate_layout(layout: &Layout) -> Result<(), InputError> {
 
 /// Checks a ring's edges (the ring stored open): at least 3 vertices, no zero-length edge,
 /// every edge octilinear. Positions and edges are numbered as in the file.
-pub(super) fn check_ring_edges(ring: &[Point], site: impl Fn() -> Site) -> Result<(), InputError> {
+pub(crate) fn check_ring_edges(ring: &[Point], site: impl Fn() -> Site) -> Result<(), InputError> {
     if ring.len() < 3 {
         return Err(InputError::at(
             K::RingTooShort,

@@ -167,17 +167,17 @@ impl fmt::Display for Site {
 /// pointer wide, so results that carry it stay small.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct InputError {
-    pub(super) inner: Box<Inner>,
+    pub(crate) inner: Box<Inner>,
 }
 
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(super) struct Inner {
-    pub(super) kind: InputErrorKind,
-    pub(super) file: Option<PathBuf>,
-    pub(super) site: Option<Site>,
-    pub(super) other: Option<Site>,
-    pub(super) line_column: Option<(usize, usize)>,
-    pub(super) message: String,
+pub(crate) struct Inner {
+    pub(crate) kind: InputErrorKind,
+    pub(crate) file: Option<PathBuf>,
+    pub(crate) site: Option<Site>,
+    pub(crate) other: Option<Site>,
+    pub(crate) line_column: Option<(usize, usize)>,
+    pub(crate) message: String,
 }
 
 impl InputError {

@@ -18,8 +18,8 @@
 //! Only integer arithmetic and a hand-written splitmix64 generator are used, so the same
 //! arguments give the same layout on every machine.
 
-use crate::geom::{Feature, Layout, Point, Polygon};
 use crate::key::MAX_LEVEL;
+use crate::layout::geom::{Feature, Layout, Point, Polygon};
 
 /// The most polygons [`board`] makes: larger requests are clamped to this.
 pub const MAX_COMPONENTS: usize = 1 << 20;

@@ -6,8 +6,8 @@
 
 use rayon::prelude::*;
 
-use crate::geom::{steps, Layout, Point};
 use crate::key::{Key, MAX_LEVEL};
+use crate::layout::geom::{steps, Layout, Point};
 
 /// Sides of a cell, in counter-clockwise order from the bottom.
 pub(crate) const S: usize = 0;
@@ -51,9 +51,11 @@ pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
         .par_iter()
         .flat_map_iter(|&(fi, left_inside, r)| {
             let tag = (fi + 1) << 1;
-            let steps_total: i64 = crate::geom::ring_edges(r).map(|(a, b)| steps(a, b).1).sum();
+            let steps_total: i64 = crate::layout::geom::ring_edges(r)
+                .map(|(a, b)| steps(a, b).1)
+                .sum();
             let mut out: Vec<Rec> = Vec::with_capacity(2 * steps_total as usize);
-            for (a, b) in crate::geom::ring_edges(r) {
+            for (a, b) in crate::layout::geom::ring_edges(r) {
                 let (st, n) = steps(a, b);
                 for t in 0..n {
                     let (px, py) = (a[0] + t * st[0], a[1] + t * st[1]);
@@ -112,7 +114,7 @@ pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::{Feature, Polygon};
+    use crate::layout::geom::{Feature, Polygon};
 
     #[test]
     fn unit_triangle_cells() {

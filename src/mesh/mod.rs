@@ -27,16 +27,21 @@
 //!
 //! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
 
+pub(crate) mod boundary;
+mod validate;
+
+pub use validate::MeshStats;
+
 use std::sync::atomic::{AtomicU8, Ordering::Relaxed};
 
 use rayon::prelude::*;
 
-use crate::boundary::{boundary_cells, CellInfo, E, N, S, W};
 use crate::error::Error;
-use crate::geom::Layout;
 use crate::key::{Dir, Key, MAX_LEVEL};
+use crate::layout::geom::Layout;
+use crate::mesh::boundary::{boundary_cells, CellInfo, E, N, S, W};
+use crate::tree::Balance;
 use crate::tree::{gallop, LinearTree};
-use crate::Balance;
 
 /// The tag of boundary edges on the border of Q (input boundaries are tagged `feature + 1`).
 pub const BORDER_TAG: u32 = 0;

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::geom::{steps, Layout};
+use crate::layout::geom::{steps, Layout};
 use crate::mesh::{Mesh, BORDER_TAG};
 
 type P = [i64; 2];

@@ -5,9 +5,9 @@
 
 use std::collections::HashMap;
 
-use crate::boundary::{boundary_cells, CellInfo, E, N, S, W};
-use crate::geom::Layout;
 use crate::key::{Dir, Key, MAX_LEVEL};
+use crate::layout::geom::Layout;
+use crate::mesh::boundary::{boundary_cells, CellInfo, E, N, S, W};
 use crate::mesh::{emit_leaf, LeafVertices, Mesh, BORDER, FINER};
 use crate::pointer::{NodeId, PointerTree};
 

@@ -15,10 +15,12 @@
 //! assert_eq!(p.leaves(), l.leaves());
 //! ```
 
-use crate::balance::Balance;
+mod mesh;
+
 use crate::error::Error;
-use crate::geom::{segment_meets_box, Edge, Layout};
 use crate::key::{Dir, Key, MAX_LEVEL};
+use crate::layout::geom::{segment_meets_box, Edge, Layout};
+use crate::tree::Balance;
 use crate::tree::LinearTree;
 
 /// Index of a node in a [`PointerTree`].

@@ -8,8 +8,8 @@
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::geom::{steps, Layout};
 use crate::key::{fill_gap, Key, MAX_LEVEL};
+use crate::layout::geom::{steps, Layout};
 use crate::tree::{point_cell, LinearTree};
 
 /// The book's point quadtree: split while a square holds more than one point.
@@ -268,7 +268,7 @@ impl LinearTree {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::{Feature, Polygon};
+    use crate::layout::geom::{Feature, Polygon};
 
     #[test]
     fn empty_and_single_point() {

@@ -1,5 +1,11 @@
 //! The linear quadtree: a sorted array of leaf keys, with lookup and neighbour search.
 
+mod balance;
+mod build;
+
+pub use balance::{Balance, BalanceStats};
+pub use build::PointTree;
+
 use rayon::prelude::*;
 use smallvec::SmallVec;
 

@@ -4,12 +4,14 @@ use std::path::Path;
 
 use serde_json::Number;
 
-use super::lean::{self, Lean, Obj};
+mod lean;
 
-use super::check::{check_ring_edges, validate_layout};
-use super::error::{InputError, InputErrorKind as K, Site};
-use crate::geom::{Feature, Layout, Point, Polygon};
+use lean::{Lean, Obj};
+
 use crate::key::MAX_LEVEL;
+use crate::layout::check::{check_ring_edges, validate_layout};
+use crate::layout::error::{InputError, InputErrorKind as K, Site};
+use crate::layout::geom::{Feature, Layout, Point, Polygon};
 
 /// Parses a GeoJSON layout (SPEC, "Input file") and checks every rule of the specification:
 /// [`parse_geojson`] followed by [`validate_layout`].
