@@ -26,6 +26,16 @@ pub enum Error {
         /// The rule broken, with the position.
         what: String,
     },
+    /// A ring of the mesh domain breaks a geometric rule checked when a layout is made.
+    #[error("domain, polygon {polygon}, ring {ring}: {what}")]
+    DomainGeometry {
+        /// Polygon index within the domain.
+        polygon: usize,
+        /// Ring index within the polygon (0 = outer).
+        ring: usize,
+        /// The rule broken, with the position.
+        what: String,
+    },
     /// A point is not a finite number inside Q.
     #[error("point {index} ({x}, {y}) is not inside [0, {size}]²")]
     PointOutside {

@@ -42,16 +42,20 @@ pub struct Feature {
     pub polygons: Vec<Polygon>,
 }
 
-/// A board layout: the domain Q = [0, 2^size_log2]² and the features inside it.
+/// A board layout: the square Q = [0, 2^size_log2]², the features inside it, and optionally
+/// the part M of Q to mesh (the board outline, SPEC "The mesh domain"; without it M = Q).
 ///
-/// Invariants checked by [`Layout::new`]: `size_log2 <= MAX_LEVEL`; every ring has at least
-/// three vertices, every coordinate lies in `0..=U`, every edge is octilinear with non-zero
-/// length. Simplicity and disjointness are the input validator's business; the quadtree
-/// builds never panic on a layout that breaks them, they just describe what is there.
+/// Invariants checked by [`Layout::new`] and [`Layout::with_domain`]: `size_log2 <= MAX_LEVEL`;
+/// every ring (of a feature or of the domain) has at least three vertices, every coordinate
+/// lies in `0..=U`, every edge is octilinear with non-zero length. Simplicity, disjointness and
+/// the features lying inside the domain are the input validator's business
+/// ([`crate::validate_layout`]); the quadtree builds never panic on a layout that breaks them,
+/// they just describe what is there.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
     size_log2: u32,
     features: Vec<Feature>,
+    domain: Option<Vec<Polygon>>,
 }
 
 /// One edge of a ring, with where it comes from.
@@ -74,46 +78,47 @@ impl Layout {
                 max: MAX_LEVEL,
             });
         }
-        let u = 1i64 << size_log2;
         for (fi, f) in features.iter().enumerate() {
-            for (pi, p) in f.polygons.iter().enumerate() {
-                for (ri, r) in p.rings.iter().enumerate() {
-                    let at = |what: String| Error::Geometry {
-                        feature: fi,
-                        polygon: pi,
-                        ring: ri,
-                        what,
-                    };
-                    if r.len() < 3 {
-                        return Err(at(format!("ring has {} vertices, fewer than 3", r.len())));
-                    }
-                    for (vi, v) in r.iter().enumerate() {
-                        if !(0..=u).contains(&v[0]) || !(0..=u).contains(&v[1]) {
-                            return Err(at(format!(
-                                "vertex {vi} ({}, {}) lies outside [0, {u}]",
-                                v[0], v[1]
-                            )));
-                        }
-                    }
-                    for (ei, (a, b)) in ring_edges(r).enumerate() {
-                        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-                        if dx == 0 && dy == 0 {
-                            return Err(at(format!("edge {ei} has zero length")));
-                        }
-                        if !(dx == 0 || dy == 0 || dx.abs() == dy.abs()) {
-                            return Err(at(format!(
-                                "edge {ei} ({}, {})-({}, {}) is not octilinear",
-                                a[0], a[1], b[0], b[1]
-                            )));
-                        }
-                    }
+            check_rings(&f.polygons, 1 << size_log2, |polygon, ring, what| {
+                Error::Geometry {
+                    feature: fi,
+                    polygon,
+                    ring,
+                    what,
                 }
-            }
+            })?;
         }
         Ok(Layout {
             size_log2,
             features,
+            domain: None,
         })
+    }
+
+    /// This layout with the mesh domain M given by `polygons` (a GeoJSON Polygon is one
+    /// polygon, a MultiPolygon several), checking the invariants stated at the type.
+    ///
+    /// ```
+    /// use mortonmesh::{Layout, Polygon};
+    /// let board = Layout::empty(4)?.with_domain(vec![Polygon::rect(1, 2, 13, 9)])?;
+    /// assert_eq!(board.domain().map(|d| d.len()), Some(1));
+    /// # Ok::<(), mortonmesh::Error>(())
+    /// ```
+    pub fn with_domain(mut self, polygons: Vec<Polygon>) -> Result<Layout, Error> {
+        check_rings(&polygons, self.size() as i64, |polygon, ring, what| {
+            Error::DomainGeometry {
+                polygon,
+                ring,
+                what,
+            }
+        })?;
+        self.domain = Some(polygons);
+        Ok(self)
+    }
+
+    /// The mesh domain M, if the layout has one (else M = Q).
+    pub fn domain(&self) -> Option<&[Polygon]> {
+        self.domain.as_deref()
     }
 
     /// An empty layout on Q = [0, 2^size_log2]².
@@ -191,6 +196,44 @@ impl Layout {
             .map(|e| (e.b[0] - e.a[0]).abs().max((e.b[1] - e.a[1]).abs()) as u64)
             .sum()
     }
+}
+
+/// The per-ring invariants of [`Layout`]: at least three vertices, coordinates in `0..=u`,
+/// octilinear edges of non-zero length.
+fn check_rings(
+    polygons: &[Polygon],
+    u: i64,
+    at: impl Fn(usize, usize, String) -> Error,
+) -> Result<(), Error> {
+    for (pi, p) in polygons.iter().enumerate() {
+        for (ri, r) in p.rings.iter().enumerate() {
+            let at = |what: String| at(pi, ri, what);
+            if r.len() < 3 {
+                return Err(at(format!("ring has {} vertices, fewer than 3", r.len())));
+            }
+            for (vi, v) in r.iter().enumerate() {
+                if !(0..=u).contains(&v[0]) || !(0..=u).contains(&v[1]) {
+                    return Err(at(format!(
+                        "vertex {vi} ({}, {}) lies outside [0, {u}]",
+                        v[0], v[1]
+                    )));
+                }
+            }
+            for (ei, (a, b)) in ring_edges(r).enumerate() {
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                if dx == 0 && dy == 0 {
+                    return Err(at(format!("edge {ei} has zero length")));
+                }
+                if !(dx == 0 || dy == 0 || dx.abs() == dy.abs()) {
+                    return Err(at(format!(
+                        "edge {ei} ({}, {})-({}, {}) is not octilinear",
+                        a[0], a[1], b[0], b[1]
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Twice the signed area of a ring (positive if counter-clockwise), exact.

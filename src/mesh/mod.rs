@@ -66,6 +66,11 @@ pub struct Mesh {
     /// Per boundary edge: `feature + 1` for an input edge, [`BORDER_TAG`] for the border of Q.
     /// An input edge on the border of Q appears twice, once with each tag.
     pub boundary_tags: Vec<u32>,
+    /// The triangles leaf by leaf: the triangles of the `j`-th leaf with triangles (in Morton
+    /// order) are `leaf_offsets[j]..leaf_offsets[j + 1]`, so there is one entry more than such
+    /// leaves (a mesh without triangles has the single entry 0). A leaf's square is the bounding
+    /// box of its triangles.
+    pub leaf_offsets: Vec<u32>,
 }
 
 // Per-leaf flags: finer sides (S, E, N, W) in bits 0..4, sides on the border of Q in bits 4..8.
@@ -370,7 +375,7 @@ impl Mesh {
         }
         let col = |c: usize| totals.iter().map(|t| t[c]).collect::<Vec<u32>>();
         let (voff, nv) = offsets(&col(0));
-        let nt = offsets(&col(1)).1;
+        let (toff, nt) = offsets(&col(1));
         let nb = offsets(&col(2)).1;
         if nv >= u32::MAX as usize {
             return Err(Error::InvalidTree(
@@ -401,7 +406,9 @@ impl Mesh {
             regions: vec![0; nt],
             boundary_edges: vec![0; 2 * nb],
             boundary_tags: vec![0; nb],
+            leaf_offsets: vec![0; n + 1],
         };
+        mesh.leaf_offsets[n] = nt as u32;
         let lens = |t: usize, scale: usize| -> Vec<usize> {
             totals.iter().map(|x| x[t] as usize * scale).collect()
         };
@@ -410,14 +417,19 @@ impl Mesh {
         let rs = split_slices(&mut mesh.regions, &lens(1, 1));
         let bs = split_slices(&mut mesh.boundary_edges, &lens(2, 2));
         let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
+        let leaf_lens: Vec<usize> = (0..totals.len())
+            .map(|ci| CHUNK.min(n - ci * CHUNK))
+            .collect();
+        let ls = split_slices(&mut mesh.leaf_offsets[..n], &leaf_lens);
         let shift = MAX_LEVEL - layout.size_log2();
         vs.into_par_iter()
             .zip(ts)
             .zip(rs)
             .zip(bs)
             .zip(bt)
+            .zip(ls)
             .enumerate()
-            .for_each(|(ci, ((((vs, ts), rs), bs), bt))| {
+            .for_each(|(ci, (((((vs, ts), rs), bs), bt), ls))| {
                 let mut out = Out {
                     vs,
                     ts,
@@ -430,7 +442,8 @@ impl Mesh {
                 };
                 let first = ci * CHUNK;
                 let mut c = ctx.cell_cursor(first);
-                for i in first..(first + CHUNK).min(n) {
+                for (i, l) in (first..).zip(ls.iter_mut()) {
+                    *l = (toff[ci] + out.nt) as u32;
                     let cell = ctx.cell(i, &mut c);
                     ctx.fill_leaf(i, cell, &vbase, &labels, &material, shift, &mut out);
                 }

@@ -192,6 +192,7 @@ impl PointerTree {
                 ],
                 centre: sd.finer.iter().any(|&f| f).then(|| at([x + h, y + h])),
             };
+            mesh.leaf_offsets.push(mesh.regions.len() as u32);
             emit_leaf(
                 &vertices,
                 sd.flags(),
@@ -201,6 +202,7 @@ impl PointerTree {
                 &mut mesh,
             );
         }
+        mesh.leaf_offsets.push(mesh.regions.len() as u32);
         mesh
     }
 }
