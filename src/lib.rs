@@ -39,13 +39,14 @@
 //! validate input; [`write_mesh`] / [`write_mesh_file`] write Gmsh MSH 4.1, VTU and SVG;
 //! [`board`] generates PCB-like layouts. See `docs/ALGORITHM.md` for how it works.
 #![deny(missing_docs)]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 
 mod error;
 mod io;
 mod key;
 mod layout;
 mod mesh;
+mod mesher;
 pub mod pointer;
 mod tree;
 
@@ -57,8 +58,10 @@ pub use io::{
 pub use key::{Dir, Key, MAX_LEVEL};
 pub use layout::{
     board, board_for_leaves, parse_geojson, parse_layout, read_layout, validate_layout, Edge,
-    Feature, InputError, InputErrorKind, Layout, Point, Polygon, Site, MAX_COMPONENTS,
+    Feature, InputError, InputErrorKind, Layout, LayoutBuilder, Point, Polygon, Rings, Site,
+    MAX_COMPONENTS,
 };
 pub use mesh::MeshStats;
 pub use mesh::{Mesh, BORDER_TAG};
+pub use mesher::{Mesher, MesherError, MesherOptions, Threads, MAX_PERIMETER};
 pub use tree::{Balance, BalanceStats, LinearTree, PointTree, SideNeighbours};

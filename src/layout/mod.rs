@@ -7,12 +7,14 @@
 //! built some other way. Every violation is an [`InputError`] whose [`InputErrorKind`] says
 //! which rule was broken and whose message says where.
 
+mod builder;
 mod check;
 mod error;
 mod generate;
 mod geojson;
 pub(crate) mod geom;
 
+pub use builder::{LayoutBuilder, Rings};
 pub use check::validate_layout;
 pub use error::{InputError, InputErrorKind, Site};
 pub use generate::{board, board_for_leaves, MAX_COMPONENTS};

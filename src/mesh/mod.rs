@@ -28,6 +28,7 @@
 //! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
 
 pub(crate) mod boundary;
+mod locate;
 mod validate;
 
 pub use validate::MeshStats;

@@ -1,0 +1,223 @@
+//! The whole pipeline behind one reusable object: parse and validate (for GeoJSON), build,
+//! balance and mesh, on a thread pool of the caller's choice. The C ABI and the Python package
+//! are thin wrappers around [`Mesher`].
+
+use std::path::Path;
+use std::sync::Arc;
+
+use rayon::ThreadPool;
+
+use crate::error::Error;
+use crate::layout::geom::Layout;
+use crate::layout::{parse_layout, read_layout, InputError};
+use crate::mesh::Mesh;
+use crate::tree::{Balance, LinearTree};
+
+/// The longest total perimeter (grid units, as [`Layout::perimeter_steps`] counts it) that
+/// [`Mesher::check_size`] lets through: the quadtree has about six leaves per unit of perimeter
+/// and the pipeline needs about 100 bytes per leaf, so this is about 24 GB. The command line
+/// uses the same limit.
+pub const MAX_PERIMETER: u64 = 40_000_000;
+
+/// Which threads a [`Mesher`] works on.
+#[derive(Clone, Debug, Default)]
+pub enum Threads {
+    /// Rayon's global pool: all cores, unless the program configured that pool otherwise.
+    #[default]
+    All,
+    /// A pool of its own with this many threads, made by [`Mesher::new`] (0 means all cores).
+    Count(usize),
+    /// The caller's pool, shared.
+    Pool(Arc<ThreadPool>),
+}
+
+/// How a [`Mesher`] meshes.
+#[derive(Clone, Debug, Default)]
+pub struct MesherOptions {
+    /// Edge balance (the book's, the default) or corner balance.
+    pub balance: Balance,
+    /// Where the work runs.
+    pub threads: Threads,
+}
+
+/// What can go wrong between an input and its mesh: a bad input (the same errors, kinds and
+/// messages as [`parse_layout`] / [`read_layout`]), a layout too large to mesh, a thread pool
+/// that cannot be started, or an engine error (see [`Error`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MesherError {
+    /// The input is not a valid layout.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The layout's boundaries are longer than [`MAX_PERIMETER`] (the command line's message).
+    #[error(
+        "the layout's boundaries are {perimeter} grid units long: its quadtree would have about \
+         {} leaves, more than this program meshes ({MAX_PERIMETER} units at most); use a \
+         coarser grid", 6 * .perimeter
+    )]
+    TooLarge {
+        /// [`Layout::perimeter_steps`].
+        perimeter: u64,
+    },
+    /// The thread pool could not be started.
+    #[error("cannot start {threads} threads: {message}")]
+    Threads {
+        /// The number asked for.
+        threads: usize,
+        /// Rayon's message.
+        message: String,
+    },
+    /// The engine refused (a layout too large for `u32` indices, or a bug).
+    #[error(transparent)]
+    Mesh(#[from] Error),
+}
+
+/// Buffers kept from one call to the next. Empty today: the passes allocate their own; as they
+/// learn to reuse buffers, those buffers move here, without a change to [`Mesher`]'s API.
+#[derive(Debug, Default)]
+struct Scratch {}
+
+/// Meshes layouts one after another with fixed options, on a fixed thread pool.
+///
+/// ```
+/// use mortonmesh::{Balance, LayoutBuilder, Mesher, MesherOptions, Threads};
+/// let mut mesher = Mesher::new(MesherOptions { balance: Balance::Edge, threads: Threads::Count(2) })?;
+/// for size in [8, 16, 32] {
+///     let layout = LayoutBuilder::new(size)
+///         .feature("pad", Some(1), vec![vec![vec![[1, 1], [5, 1], [5, 3], [1, 3]]]])
+///         .build()?;
+///     let mesh = mesher.mesh(&layout)?;
+///     mesh.validate(&layout)?;
+/// }
+/// # Ok::<(), mortonmesh::MesherError>(())
+/// ```
+#[derive(Debug)]
+pub struct Mesher {
+    balance: Balance,
+    pool: Option<Arc<ThreadPool>>,
+    #[allow(dead_code)] // reserved: see Scratch
+    scratch: Scratch,
+}
+
+impl Default for Mesher {
+    /// Edge balance on all cores.
+    fn default() -> Mesher {
+        Mesher {
+            balance: Balance::Edge,
+            pool: None,
+            scratch: Scratch::default(),
+        }
+    }
+}
+
+impl Mesher {
+    /// A mesher with these options; [`Threads::Count`] starts its pool here (once).
+    pub fn new(options: MesherOptions) -> Result<Mesher, MesherError> {
+        let pool = match options.threads {
+            Threads::All => None,
+            Threads::Pool(p) => Some(p),
+            Threads::Count(n) => Some(Arc::new(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .map_err(|e| MesherError::Threads {
+                        threads: n,
+                        message: e.to_string(),
+                    })?,
+            )),
+        };
+        Ok(Mesher {
+            balance: options.balance,
+            pool,
+            scratch: Scratch::default(),
+        })
+    }
+
+    /// The balance this mesher applies.
+    pub fn balance(&self) -> Balance {
+        self.balance
+    }
+
+    /// The number of threads the work runs on.
+    pub fn threads(&self) -> usize {
+        match &self.pool {
+            Some(p) => p.current_num_threads(),
+            None => rayon::current_num_threads(),
+        }
+    }
+
+    fn run<T: Send>(&self, f: impl FnOnce() -> T + Send) -> T {
+        match &self.pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Builds the layout's quadtree, balances it and triangulates it. The layout should be
+    /// valid ([`crate::LayoutBuilder::build`], [`parse_layout`] and [`read_layout`] make only
+    /// valid ones); there is no size limit here, see [`Mesher::check_size`].
+    pub fn mesh(&mut self, layout: &Layout) -> Result<Mesh, Error> {
+        let balance = self.balance;
+        self.run(|| {
+            let tree = LinearTree::from_layout(layout).balance(balance);
+            Mesh::from_tree(layout, &tree)
+        })
+    }
+
+    /// Refuses a layout whose boundaries are longer than [`MAX_PERIMETER`] (its mesh would not
+    /// fit in memory), before any work sized by it.
+    pub fn check_size(layout: &Layout) -> Result<(), MesherError> {
+        let perimeter = layout.perimeter_steps();
+        if perimeter > MAX_PERIMETER {
+            return Err(MesherError::TooLarge { perimeter });
+        }
+        Ok(())
+    }
+
+    /// [`Mesher::check_size`], then [`Mesher::mesh`].
+    pub fn mesh_checked(&mut self, layout: &Layout) -> Result<Mesh, MesherError> {
+        Mesher::check_size(layout)?;
+        Ok(self.mesh(layout)?)
+    }
+
+    /// Parses and validates a GeoJSON layout ([`parse_layout`]) and meshes it
+    /// ([`Mesher::mesh_checked`]); returns the layout too (writers and [`Mesh::validate`]
+    /// need it).
+    ///
+    /// ```
+    /// let mut mesher = mortonmesh::Mesher::default();
+    /// let text = r#"{"type": "FeatureCollection", "size": 8, "features": [
+    ///   {"type": "Feature", "properties": {"name": "pad"},
+    ///    "geometry": {"type": "Polygon", "coordinates": [[[1,1],[3,1],[3,2],[1,2],[1,1]]]}}]}"#;
+    /// let (layout, mesh) = mesher.mesh_geojson(text)?;
+    /// assert_eq!(layout.features()[0].name, "pad");
+    /// assert!(mesh.triangle_count() > 0);
+    /// # Ok::<(), mortonmesh::MesherError>(())
+    /// ```
+    pub fn mesh_geojson(&mut self, text: &str) -> Result<(Layout, Mesh), MesherError> {
+        let layout = self.run(|| parse_layout(text))?;
+        let mesh = self.mesh_checked(&layout)?;
+        Ok((layout, mesh))
+    }
+
+    /// [`read_layout`] (errors name the file) and [`Mesher::mesh_checked`].
+    pub fn mesh_file(&mut self, path: &Path) -> Result<(Layout, Mesh), MesherError> {
+        let layout = self.run(|| read_layout(path))?;
+        let mesh = self.mesh_checked(&layout)?;
+        Ok((layout, mesh))
+    }
+
+    /// The layout's quadtree, balanced with this mesher's balance if `balanced`, on this
+    /// mesher's pool.
+    pub fn tree(&mut self, layout: &Layout, balanced: bool) -> LinearTree {
+        let balance = self.balance;
+        self.run(|| {
+            let tree = LinearTree::from_layout(layout);
+            if balanced {
+                tree.balance(balance)
+            } else {
+                tree
+            }
+        })
+    }
+}
