@@ -41,6 +41,9 @@
 #![deny(missing_docs)]
 #![deny(unsafe_code)]
 
+// The C ABI needs raw pointers; each unsafe block there says why it is sound.
+#[allow(unsafe_code)]
+mod capi;
 mod error;
 mod io;
 mod key;
@@ -63,5 +66,5 @@ pub use layout::{
 };
 pub use mesh::MeshStats;
 pub use mesh::{Mesh, BORDER_TAG};
-pub use mesher::{Mesher, MesherError, MesherOptions, Threads, MAX_PERIMETER};
+pub use mesher::{output_format, Mesher, MesherError, MesherOptions, Threads, MAX_PERIMETER};
 pub use tree::{Balance, BalanceStats, LinearTree, PointTree, SideNeighbours};

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use rayon::ThreadPool;
 
 use crate::error::Error;
+use crate::io::Format;
 use crate::layout::geom::Layout;
 use crate::layout::{parse_layout, read_layout, InputError};
 use crate::mesh::Mesh;
@@ -220,4 +221,22 @@ impl Mesher {
             }
         })
     }
+}
+
+/// The output format for a file name, as the bindings choose it: by extension (`.msh`, `.vtu`,
+/// `.svg`, see [`Format::from_path`]), and for `.msh` binary MSH when `binary` is set (VTU is
+/// always raw appended binary, SVG text, as on the command line).
+///
+/// ```
+/// use mortonmesh::{output_format, Format};
+/// use std::path::Path;
+/// assert_eq!(output_format(Path::new("a.msh"), true)?, Format::MshBinary);
+/// assert_eq!(output_format(Path::new("a.vtu"), true)?, Format::Vtu);
+/// # Ok::<(), mortonmesh::Error>(())
+/// ```
+pub fn output_format(path: &Path, binary: bool) -> Result<Format, Error> {
+    Ok(match Format::from_path(path)? {
+        Format::Msh if binary => Format::MshBinary,
+        f => f,
+    })
 }
