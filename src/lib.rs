@@ -51,6 +51,10 @@ mod layout;
 mod mesh;
 mod mesher;
 pub mod pointer;
+// The Python extension (feature `python`); numpy views of the mesh need raw pointers.
+#[cfg(feature = "python")]
+#[allow(unsafe_code)]
+mod python;
 mod tree;
 
 pub use error::Error;
