@@ -3,13 +3,14 @@
 use std::io::Write;
 
 use crate::error::Error;
-use crate::layout::geom::Layout;
+use crate::layout::geom::{Layout, Polygon};
 
 use super::{put_u64, stream_error};
 
 /// Writes `layout` as a GeoJSON FeatureCollection with the foreign member `size`: one Feature
 /// per feature (a Polygon if it has one polygon, else a MultiPolygon), rings closed by repeating
-/// their first position, `properties` holding `name` and `material`. Reading it back gives the
+/// their first position, `properties` holding `name` and `material`, and the mesh domain, if
+/// any, as the top-level member `domain` (SPEC, "The mesh domain"). Reading it back gives the
 /// same layout.
 ///
 /// ```
@@ -48,38 +49,55 @@ fn emit<W: Write>(layout: &Layout, w: &mut W) -> std::io::Result<()> {
                 "MultiPolygon"
             }
         )?;
-        let multi = f.polygons.len() != 1;
-        if multi {
-            w.write_all(b"[")?;
+        coordinates(w, &f.polygons)?;
+        w.write_all(b"}}")?;
+    }
+    w.write_all(b"]")?;
+    if let Some(domain) = layout.domain() {
+        let kind = if domain.len() == 1 {
+            "Polygon"
+        } else {
+            "MultiPolygon"
+        };
+        write!(w, r#","domain":{{"type":"{kind}","coordinates":"#)?;
+        coordinates(w, domain)?;
+        w.write_all(b"}")?;
+    }
+    w.write_all(b"}\n")
+}
+
+/// The `coordinates` of a Polygon (one polygon) or MultiPolygon, rings closed.
+fn coordinates<W: Write>(w: &mut W, polygons: &[Polygon]) -> std::io::Result<()> {
+    let multi = polygons.len() != 1;
+    if multi {
+        w.write_all(b"[")?;
+    }
+    for (pi, p) in polygons.iter().enumerate() {
+        if pi > 0 {
+            w.write_all(b",")?;
         }
-        for (pi, p) in f.polygons.iter().enumerate() {
-            if pi > 0 {
+        w.write_all(b"[")?;
+        for (ri, r) in p.rings.iter().enumerate() {
+            if ri > 0 {
                 w.write_all(b",")?;
             }
             w.write_all(b"[")?;
-            for (ri, r) in p.rings.iter().enumerate() {
-                if ri > 0 {
+            for (vi, v) in r.iter().chain(r.first()).enumerate() {
+                if vi > 0 {
                     w.write_all(b",")?;
                 }
                 w.write_all(b"[")?;
-                for (vi, v) in r.iter().chain(r.first()).enumerate() {
-                    if vi > 0 {
-                        w.write_all(b",")?;
-                    }
-                    w.write_all(b"[")?;
-                    put_u64(w, v[0] as u64)?;
-                    w.write_all(b",")?;
-                    put_u64(w, v[1] as u64)?;
-                    w.write_all(b"]")?;
-                }
+                put_u64(w, v[0] as u64)?;
+                w.write_all(b",")?;
+                put_u64(w, v[1] as u64)?;
                 w.write_all(b"]")?;
             }
             w.write_all(b"]")?;
         }
-        if multi {
-            w.write_all(b"]")?;
-        }
-        w.write_all(b"}}")?;
+        w.write_all(b"]")?;
     }
-    w.write_all(b"]}\n")
+    if multi {
+        w.write_all(b"]")?;
+    }
+    Ok(())
 }

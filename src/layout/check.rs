@@ -41,8 +41,9 @@ use std::cmp::Ordering;
 use std::collections::BTreeSet;
 use std::ops::Bound::{Excluded, Unbounded};
 
+use super::domain::check_inside_domain;
 use super::error::{InputError, InputErrorKind as K, Site};
-use crate::layout::geom::{signed_area2, Layout, Point};
+use crate::layout::geom::{signed_area2, Layout, Point, Polygon};
 
 /// Runs the geometric checks of the specification (SPEC, "The quadtree of a set of polygons")
 /// on a layout: every ring has at least 3 vertices and non-zero octilinear edges (as
@@ -63,11 +64,27 @@ pub fn validate_layout(layout: &Layout) -> Result<(), InputError> {
             }
         }
     }
+    if let Some(domain) = layout.domain() {
+        for (pi, p) in domain.iter().enumerate() {
+            for (ri, r) in p.rings.iter().enumerate() {
+                check_ring_edges(r, || Site::domain().polygon(pi).ring(ri))?;
+            }
+        }
+    }
     let rings = Rings::new(layout);
     match rings.sweep() {
-        Err(bad) => Err(rings.meeting_error(layout, bad)),
-        Ok(links) => rings.check_nesting(layout, &links),
+        Err(bad) => return Err(rings.meeting_error(layout, bad)),
+        Ok(links) => rings.check_nesting(layout, &links)?,
     }
+    if let Some(domain) = layout.domain() {
+        let rings = Rings::domain(domain);
+        match rings.sweep() {
+            Err(bad) => return Err(rings.meeting_error(layout, bad)),
+            Ok(links) => rings.check_nesting(layout, &links)?,
+        }
+        check_inside_domain(layout, domain)?;
+    }
+    Ok(())
 }
 
 /// Checks a ring's edges (the ring stored open): at least 3 vertices, no zero-length edge,
@@ -187,6 +204,8 @@ struct Rings {
     meta: Vec<[usize; 3]>,
     /// Counter-clockwise?
     ccw: Vec<bool>,
+    /// The rings of the mesh domain rather than of the features.
+    domain: bool,
 }
 
 /// Two edges that meet where they must not.
@@ -269,26 +288,43 @@ impl Eq for Key {}
 impl Rings {
     fn new(layout: &Layout) -> Rings {
         let n = layout.edge_count();
-        let mut r = Rings {
-            pts: Vec::with_capacity(n),
-            ring_of: Vec::with_capacity(n),
+        let mut r = Rings::empty(n, false);
+        for (fi, f) in layout.features().iter().enumerate() {
+            r.push(fi, &f.polygons);
+        }
+        r
+    }
+
+    /// The rings of a mesh domain, checked like one feature's.
+    fn domain(polygons: &[Polygon]) -> Rings {
+        let n = polygons.iter().flat_map(|p| &p.rings).map(Vec::len).sum();
+        let mut r = Rings::empty(n, true);
+        r.push(0, polygons);
+        r
+    }
+
+    fn empty(edges: usize, domain: bool) -> Rings {
+        Rings {
+            pts: Vec::with_capacity(edges),
+            ring_of: Vec::with_capacity(edges),
             start: vec![0],
             meta: Vec::new(),
             ccw: Vec::new(),
-        };
-        for (fi, f) in layout.features().iter().enumerate() {
-            for (pi, p) in f.polygons.iter().enumerate() {
-                for (ri, ring) in p.rings.iter().enumerate() {
-                    let g = r.meta.len();
-                    r.pts.extend_from_slice(ring);
-                    r.ring_of.extend(std::iter::repeat_n(g, ring.len()));
-                    r.start.push(r.pts.len());
-                    r.meta.push([fi, pi, ri]);
-                    r.ccw.push(signed_area2(ring) > 0);
-                }
+            domain,
+        }
+    }
+
+    fn push(&mut self, fi: usize, polygons: &[Polygon]) {
+        for (pi, p) in polygons.iter().enumerate() {
+            for (ri, ring) in p.rings.iter().enumerate() {
+                let g = self.meta.len();
+                self.pts.extend_from_slice(ring);
+                self.ring_of.extend(std::iter::repeat_n(g, ring.len()));
+                self.start.push(self.pts.len());
+                self.meta.push([fi, pi, ri]);
+                self.ccw.push(signed_area2(ring) > 0);
             }
         }
-        r
     }
 
     fn next(&self, k: usize) -> usize {
@@ -480,6 +516,9 @@ impl Rings {
 
     fn site(&self, layout: &Layout, g: usize) -> Site {
         let [fi, pi, ri] = self.meta[g];
+        if self.domain {
+            return Site::domain().polygon(pi).ring(ri);
+        }
         let name = layout.features().get(fi).map(|f| f.name.as_str());
         Site::feature(fi, name).polygon(pi).ring(ri)
     }
@@ -517,7 +556,7 @@ impl Rings {
         if me[0] == mf[0] && me[1] == mf[1] {
             // One polygon: outer against hole, or two holes.
             let (lo, hi) = (me[2], mf[2]);
-            let poly = Site::feature(se.feature, se.name.as_deref()).polygon(me[1]);
+            let poly = se.polygon_only();
             let (kind, rule) = if lo == 0 {
                 (
                     K::HoleNotInside,

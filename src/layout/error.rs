@@ -73,6 +73,11 @@ pub enum InputErrorKind {
     ComponentsIntersect,
     /// One component lies inside another one, not in a hole of it.
     ComponentInside,
+    /// The boundary of the mesh domain passes through the interior of a feature: the feature
+    /// crosses the board outline (touching it, or running along it, is allowed).
+    CrossesDomain,
+    /// A feature lies outside the mesh domain (outside the outline, or in a cut-out).
+    OutsideDomain,
 }
 
 /// Where in the input something is: a feature, and as far as known its polygon, ring, position
@@ -81,6 +86,9 @@ pub enum InputErrorKind {
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct Site {
+    /// True if the site is in the layout's mesh domain (the top-level `domain` member) rather
+    /// than in a feature; `feature` and `name` are then 0 and `None`.
+    pub domain: bool,
     /// Index of the feature in `features`.
     pub feature: usize,
     /// Its `properties.name` (empty if it has none), or `None` if not known (not yet read, or
@@ -108,6 +116,23 @@ impl Site {
         }
     }
 
+    pub(crate) fn domain() -> Site {
+        Site {
+            domain: true,
+            ..Site::default()
+        }
+    }
+
+    /// The same site without ring, position and edge: its polygon.
+    pub(crate) fn polygon_only(&self) -> Site {
+        Site {
+            ring: None,
+            position: None,
+            edge: None,
+            ..self.clone()
+        }
+    }
+
     pub(crate) fn polygon(&self, polygon: usize) -> Site {
         Site {
             polygon: Some(polygon),
@@ -132,8 +157,12 @@ impl Site {
 
 impl fmt::Display for Site {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "feature {}", self.feature)?;
-        if let Some(name) = &self.name {
+        if self.domain {
+            f.write_str("domain")?;
+        } else {
+            write!(f, "feature {}", self.feature)?;
+        }
+        if let Some(name) = self.name.as_ref().filter(|_| !self.domain) {
             // Debug quoting escapes control characters, so the message stays on one line.
             if name.chars().count() > NAME_CHARS {
                 let short: String = name.chars().take(NAME_CHARS).collect();

@@ -8,6 +8,7 @@
 //! which rule was broken and whose message says where.
 
 mod check;
+mod domain;
 mod error;
 mod generate;
 mod geojson;

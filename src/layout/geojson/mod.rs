@@ -67,6 +67,8 @@ pub fn parse_geojson(text: &str) -> Result<Layout, InputError> {
 /// Where the parser is, cheap to copy; made into a [`Site`] only for an error.
 #[derive(Clone, Copy)]
 struct At<'a> {
+    /// In the domain rather than a feature.
+    domain: bool,
     feature: usize,
     name: Option<&'a str>,
     polygon: Option<usize>,
@@ -77,6 +79,7 @@ struct At<'a> {
 impl<'a> At<'a> {
     fn feature(feature: usize, name: Option<&'a str>) -> At<'a> {
         At {
+            domain: false,
             feature,
             name,
             polygon: None,
@@ -107,7 +110,11 @@ impl<'a> At<'a> {
     }
 
     fn site(&self) -> Site {
-        let mut s = Site::feature(self.feature, self.name);
+        let mut s = if self.domain {
+            Site::domain()
+        } else {
+            Site::feature(self.feature, self.name)
+        };
         s.polygon = self.polygon;
         s.ring = self.ring;
         s.position = self.position;
@@ -279,10 +286,20 @@ fn layout_from_value(v: &Lean<'_>) -> Result<Layout, InputError> {
     for (fi, f) in features.iter().enumerate() {
         out.push(parse_feature(fi, f, u)?);
     }
-    Layout::new(d, out).map_err(|e| {
-        // Unreachable: every rule of Layout::new was checked above.
-        InputError::new(K::CoordinatesMalformed, e.to_string())
-    })
+    // Unreachable: every rule of Layout::new and Layout::with_domain was checked here.
+    let unreachable = |e: crate::Error| InputError::new(K::CoordinatesMalformed, e.to_string());
+    let layout = Layout::new(d, out).map_err(unreachable)?;
+    match top.get("domain") {
+        None | Some(Lean::Null) => Ok(layout),
+        Some(v) => {
+            let at = At {
+                domain: true,
+                ..At::feature(0, None)
+            };
+            let polygons = parse_geometry(at, v, "\"domain\"", u)?;
+            layout.with_domain(polygons).map_err(unreachable)
+        }
+    }
 }
 
 fn parse_feature(fi: usize, f: &Lean<'_>, u: i64) -> Result<Feature, InputError> {
@@ -349,13 +366,32 @@ fn parse_feature(fi: usize, f: &Lean<'_>, u: i64) -> Result<Feature, InputError>
                 "has no \"geometry\" (or a null one); a Polygon or MultiPolygon is required",
             ))
         }
-        Some(Lean::Object(g)) => Obj(g),
-        Some(other) => {
+        Some(g) => g,
+    };
+    let polygons = parse_geometry(at, geometry, "\"geometry\"", u)?;
+    Ok(Feature {
+        name,
+        material,
+        polygons,
+    })
+}
+
+/// The polygons of a Polygon or MultiPolygon geometry object `v` (the value of `member`).
+fn parse_geometry(
+    at: At<'_>,
+    v: &Lean<'_>,
+    member: &str,
+    u: i64,
+) -> Result<Vec<Polygon>, InputError> {
+    let site = at.site();
+    let geometry = match v {
+        Lean::Object(g) => Obj(g),
+        other => {
             return Err(InputError::at(
                 K::UnsupportedGeometry,
                 &site,
                 format!(
-                    "\"geometry\" is {}, not a Polygon or MultiPolygon object",
+                    "{member} is {}, not a Polygon or MultiPolygon object",
                     other.what()
                 ),
             ))
@@ -422,11 +458,7 @@ fn parse_feature(fi: usize, f: &Lean<'_>, u: i64) -> Result<Feature, InputError>
     } else {
         vec![parse_polygon(at.polygon(0), coords, u)?]
     };
-    Ok(Feature {
-        name,
-        material,
-        polygons,
-    })
+    Ok(polygons)
 }
 
 /// `name` and `material` (None: the default).

@@ -1,0 +1,253 @@
+//! Every feature inside the closed mesh domain M (SPEC, "The mesh domain"): touching the
+//! boundary of M, or running along it, is allowed; crossing it or lying outside is not.
+//!
+//! A feature F (a polygon, connected) lies in the closed M iff the boundary of M misses the
+//! interior of F and one interior point of F lies in M. Both are point-location questions on
+//! a lattice four times finer, where they are exact:
+//!
+//! * Every unit step of a domain edge is a unit segment between grid points. Any other unit
+//!   step of a feature's boundary meets it at most at its end points or, for two diagonals of
+//!   one cell, at the cell's centre. So the step minus those points is at most two open pieces,
+//!   each wholly inside or outside F, holding the points at 1/4 and 3/4 of the step; and a
+//!   grid point of M's boundary inside F has those points inside F too (F's boundary keeps
+//!   at least 1/√2 from a grid point it does not pass through). The boundary of M meets the
+//!   interior of F iff one of those quarter points does.
+//! * A point a quarter unit inside F from the middle of a step of its outer ring is an interior
+//!   point of F (45° is the sharpest corner of an octilinear ring).
+//!
+//! Point location is even-odd over all rings at once: the components of a valid layout are
+//! disjoint and nested as outer ring, hole, outer ring…, so a point is inside some feature iff
+//! an odd number of feature rings hold it (and inside M iff an odd number of M's rings do). A
+//! sweep over y answers all queries: O((q + e) log e + Σ a) for q queries, e edges and a the
+//! edges crossing each distinct query line.
+
+use super::error::{InputError, InputErrorKind as K, Site};
+use crate::layout::geom::{ring_edges, signed_area2, steps, Layout, Point, Polygon};
+
+/// Where a query point lies with respect to a set of rings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Where {
+    Inside,
+    Outside,
+    OnBoundary,
+}
+
+/// Classifies `queries` (coordinates scaled by 4) against the rings of `polygons` (unscaled).
+fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) -> Vec<Where> {
+    // Non-horizontal edges as (y0, y1, x at y0, dx per dy) with y0 < y1; horizontal ones as
+    // (y, x0, x1) with x0 < x1. All scaled by 4.
+    let mut slanted: Vec<(i64, i64, i64, i64)> = Vec::new();
+    let mut flat: Vec<(i64, i64, i64)> = Vec::new();
+    for p in polygons {
+        for r in &p.rings {
+            for (a, b) in ring_edges(r) {
+                let (a, b) = ([4 * a[0], 4 * a[1]], [4 * b[0], 4 * b[1]]);
+                if a[1] == b[1] {
+                    flat.push((a[1], a[0].min(b[0]), a[0].max(b[0])));
+                } else {
+                    let (lo, hi) = if a[1] < b[1] { (a, b) } else { (b, a) };
+                    slanted.push((lo[1], hi[1], lo[0], (hi[0] - lo[0]).signum()));
+                }
+            }
+        }
+    }
+    slanted.sort_unstable();
+    flat.sort_unstable();
+    let mut order: Vec<usize> = (0..queries.len()).collect();
+    order.sort_unstable_by_key(|&i| (queries[i][1], queries[i][0]));
+
+    let mut out = vec![Where::Outside; queries.len()];
+    let mut active: Vec<(i64, i64, i64, i64)> = Vec::new();
+    let mut next = 0;
+    let mut crossings: Vec<i64> = Vec::new();
+    let mut touching: Vec<i64> = Vec::new();
+    let mut q = 0;
+    while q < order.len() {
+        let y = queries[order[q]][1];
+        let end = q + order[q..].partition_point(|&i| queries[i][1] == y);
+        while next < slanted.len() && slanted[next].0 <= y {
+            active.push(slanted[next]);
+            next += 1;
+        }
+        active.retain(|e| e.1 >= y);
+        crossings.clear();
+        touching.clear();
+        for &(y0, y1, x0, s) in &active {
+            let x = x0 + (y - y0) * s;
+            touching.push(x);
+            if y < y1 {
+                crossings.push(x);
+            }
+        }
+        crossings.sort_unstable();
+        touching.sort_unstable();
+        let flats = flat.partition_point(|f| f.0 < y)..flat.partition_point(|f| f.0 <= y);
+        for &i in &order[q..end] {
+            let x = queries[i][0];
+            let on_flat = flat[flats.clone()].iter().any(|f| f.1 <= x && x <= f.2);
+            out[i] = if on_flat || touching.binary_search(&x).is_ok() {
+                Where::OnBoundary
+            } else if (crossings.len() - crossings.partition_point(|&c| c <= x)) % 2 == 1 {
+                Where::Inside
+            } else {
+                Where::Outside
+            };
+        }
+        q = end;
+    }
+    out
+}
+
+/// Shows a point of the 4× lattice in grid units.
+fn show(p: Point) -> String {
+    let c = |v: i64| {
+        if v % 4 == 0 {
+            (v / 4).to_string()
+        } else {
+            format!("{}", v as f64 / 4.0)
+        }
+    };
+    format!("({}, {})", c(p[0]), c(p[1]))
+}
+
+/// Even-odd test of one point (scaled by 4) against one polygon, for naming the culprit.
+fn polygon_holds(p: &Polygon, q: Point) -> bool {
+    locate(std::iter::once(p), &[q])[0] == Where::Inside
+}
+
+/// Checks that every feature of `layout` lies in its closed domain `domain` (SPEC: touching
+/// and running along the boundary allowed). Assumes both already passed the ring and
+/// disjointness rules.
+pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result<(), InputError> {
+    let features = layout.features();
+    // The quarter points of every unit step of the domain's boundary, within the features'
+    // bounding box (no feature can hold the others).
+    let mut bbox = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
+    for r in features
+        .iter()
+        .flat_map(|f| &f.polygons)
+        .flat_map(|p| &p.rings)
+    {
+        for v in r {
+            bbox = [
+                bbox[0].min(v[0]),
+                bbox[1].min(v[1]),
+                bbox[2].max(v[0]),
+                bbox[3].max(v[1]),
+            ];
+        }
+    }
+    let mut queries: Vec<Point> = Vec::new();
+    let mut origin: Vec<[usize; 3]> = Vec::new();
+    for (pi, p) in domain.iter().enumerate() {
+        for (ri, r) in p.rings.iter().enumerate() {
+            for (ei, (a, b)) in ring_edges(r).enumerate() {
+                let (st, n) = steps(a, b);
+                for t in 0..n {
+                    let c = [a[0] + t * st[0], a[1] + t * st[1]];
+                    for k in [1, 3] {
+                        let q = [4 * c[0] + k * st[0], 4 * c[1] + k * st[1]];
+                        if (4 * bbox[0]..=4 * bbox[2]).contains(&q[0])
+                            && (4 * bbox[1]..=4 * bbox[3]).contains(&q[1])
+                        {
+                            queries.push(q);
+                            origin.push([pi, ri, ei]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let feature_site =
+        |fi: usize, pi: usize| Site::feature(fi, Some(&features[fi].name)).polygon(pi);
+    let hits = locate(features.iter().flat_map(|f| &f.polygons), &queries);
+    if let Some(k) = hits.iter().position(|&w| w == Where::Inside) {
+        let q = queries[k];
+        let [pi, ri, ei] = origin[k];
+        let culprit = features.iter().enumerate().find_map(|(fi, f)| {
+            f.polygons
+                .iter()
+                .position(|p| polygon_holds(p, q))
+                .map(|pj| (fi, pj))
+        });
+        let (fi, pj) = culprit.unwrap_or((0, 0));
+        let site = feature_site(fi, pj);
+        let other = Site::domain().polygon(pi).ring(ri).edge(ei);
+        let message = format!(
+            "{site}: the domain boundary ({other}) passes through its interior at {}: a feature must lie inside the domain (touching or running along its boundary is allowed)",
+            show(q)
+        );
+        return Err(InputError::pair(K::CrossesDomain, &site, &other, message));
+    }
+    // One interior point of each polygon: a quarter unit inside from the middle of the first
+    // step of its outer ring.
+    let mut probes: Vec<Point> = Vec::new();
+    let mut owners: Vec<(usize, usize)> = Vec::new();
+    for (fi, f) in features.iter().enumerate() {
+        for (pi, p) in f.polygons.iter().enumerate() {
+            let Some(r) = p.rings.first().filter(|r| r.len() >= 3) else {
+                continue;
+            };
+            let (a, b) = (r[0], r[1]);
+            let (st, _) = steps(a, b);
+            let ccw = signed_area2(r) > 0;
+            let n = if ccw {
+                [-st[1], st[0]]
+            } else {
+                [st[1], -st[0]]
+            };
+            probes.push([4 * a[0] + 2 * st[0] + n[0], 4 * a[1] + 2 * st[1] + n[1]]);
+            owners.push((fi, pi));
+        }
+    }
+    let inside = locate(domain.iter(), &probes);
+    if let Some(k) = inside.iter().position(|&w| w != Where::Inside) {
+        let (fi, pi) = owners[k];
+        let site = feature_site(fi, pi);
+        let other = Site::domain();
+        let message = format!(
+            "{site} lies outside the domain (its interior point {} is not in it): a feature must lie inside the domain",
+            show(probes[k])
+        );
+        return Err(InputError::pair(K::OutsideDomain, &site, &other, message));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn even_odd_with_boundary() {
+        let sq = Polygon::new(
+            vec![[0, 0], [8, 0], [8, 8], [0, 8]],
+            vec![vec![[2, 2], [2, 6], [6, 6], [6, 2]]],
+        );
+        let diamond = Polygon::new(vec![[12, 0], [16, 4], [12, 8], [8, 4]], vec![]);
+        let ps = [sq, diamond];
+        let q = |x: f64, y: f64| [(4.0 * x) as i64, (4.0 * y) as i64];
+        let got = locate(
+            ps.iter(),
+            &[
+                q(1.0, 1.0),
+                q(4.0, 4.0),
+                q(0.0, 3.0),
+                q(2.0, 4.0),
+                q(12.0, 4.0),
+                q(10.0, 2.0),
+                q(9.75, 2.0),
+                q(20.0, 1.0),
+                q(8.0, 4.0),
+            ],
+        );
+        use Where::*;
+        assert_eq!(
+            got,
+            [
+                Inside, Outside, OnBoundary, OnBoundary, Inside, OnBoundary, Outside, Outside,
+                OnBoundary
+            ]
+        );
+    }
+}
