@@ -28,7 +28,12 @@
 //! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
 
 pub(crate) mod boundary;
+mod emit;
+mod labels;
 mod validate;
+
+use emit::input_sides;
+pub(crate) use emit::{emit_leaf, seed_labels, LeafVertices, Sink, BORDER, FINER};
 
 pub use validate::MeshStats;
 
@@ -73,9 +78,6 @@ pub struct Mesh {
     pub leaf_offsets: Vec<u32>,
 }
 
-// Per-leaf flags: finer sides (S, E, N, W) in bits 0..4, sides on the border of Q in bits 4..8.
-pub(crate) const FINER: [u8; 4] = [1, 2, 4, 8];
-pub(crate) const BORDER: [u8; 4] = [16, 32, 64, 128];
 const NONE: u32 = u32::MAX;
 
 /// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
@@ -196,20 +198,6 @@ impl Ctx<'_> {
         }
         (tris, b)
     }
-}
-
-/// Bits (S, E, N, W) of the boundary unit segments this cell emits: its S and W sides, and its
-/// N / E sides only where no cell lies beyond (so each segment is emitted once).
-#[inline]
-fn input_sides(c: &CellInfo, flags: u8) -> u8 {
-    let mut m = 0;
-    let beyond = |side: usize| flags & BORDER[side] != 0;
-    for (side, emit) in [(S, true), (E, beyond(E)), (N, beyond(N)), (W, true)] {
-        if emit && c.sides[side] != 0 {
-            m |= 1 << side;
-        }
-    }
-    m
 }
 
 /// Exclusive prefix sums of per-chunk totals.
@@ -500,106 +488,6 @@ impl Sink for Mesh {
 }
 
 impl Ctx<'_> {
-    /// Region labels (feature + 1, or 0) per leaf. A boundary cell is labelled from its record;
-    /// any other leaf takes the label its pusher pushes: the earlier leaf whose east or north
-    /// link reaches it. (For a cut cell the stored label is its E piece's; its triangles take
-    /// theirs from the record.)
-    ///
-    /// In parallel over chunks of the Morton order: within a chunk labels are pushed along the
-    /// links in order; a leaf whose pusher lies in an earlier chunk finds that pusher (the leaf
-    /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
-    /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
-    fn labels(&self) -> Vec<u32> {
-        const PLACEHOLDER: u32 = 1 << 31;
-        let n = self.leaves.len();
-        let mut lab = vec![0u32; n];
-        let tables: Vec<Vec<(u32, usize)>> = lab
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map(|(ci, labs)| {
-                let first = ci * CHUNK;
-                let end = first + labs.len();
-                let mut done = bitvec::bitvec![0; labs.len()];
-                let mut table: Vec<(u32, usize)> = Vec::new();
-                let mut c = self.cell_cursor(first);
-                for j in 0..labs.len() {
-                    let i = first + j;
-                    // The pieces touching the E and the N side.
-                    let [le, ln] = match self.cell(i, &mut c).and_then(seed_labels) {
-                        Some(seed) => seed,
-                        None if done[j] => [labs[j]; 2],
-                        None => match self.pusher(i) {
-                            Some(p) => {
-                                table.push(p);
-                                [PLACEHOLDER | (table.len() as u32 - 1); 2]
-                            }
-                            None => [0, 0], // the leaf at the origin: outside
-                        },
-                    };
-                    labs[j] = le;
-                    for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
-                        let t = t as usize;
-                        if t < end && !done[t - first] {
-                            labs[t - first] = l;
-                            done.set(t - first, true);
-                        }
-                    }
-                }
-                table
-            })
-            .collect();
-        // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
-        let mut resolved: Vec<Vec<u32>> = Vec::with_capacity(tables.len());
-        for table in &tables {
-            let r = table
-                .iter()
-                .map(|&(m, piece)| {
-                    let v = match self.cut_piece(m as usize, piece) {
-                        Some(v) => v,
-                        None => lab[m as usize],
-                    };
-                    if v & PLACEHOLDER != 0 {
-                        resolved[m as usize / CHUNK][(v & !PLACEHOLDER) as usize]
-                    } else {
-                        v
-                    }
-                })
-                .collect();
-            resolved.push(r);
-        }
-        lab.par_chunks_mut(CHUNK)
-            .zip(resolved.par_iter())
-            .for_each(|(labs, r)| {
-                for l in labs.iter_mut().filter(|l| **l & PLACEHOLDER != 0) {
-                    *l = r[(*l & !PLACEHOLDER) as usize];
-                }
-            });
-        lab
-    }
-
-    /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E
-    /// piece, 1: its N piece): the leaf west of `i`'s SW cell if its east link is `i`, else the
-    /// leaf south of it (one of the two always is; see `docs/ALGORITHM.md`). `None` at the origin.
-    fn pusher(&self, i: usize) -> Option<(u32, usize)> {
-        let k = self.leaves[i];
-        let first = k.first_cell();
-        let w = first.neighbour(Dir::W).map(|c| gallop(self.leaves, i, c));
-        if let Some(m) = w.filter(|&m| self.east[m] as usize == i) {
-            return Some((m as u32, 0));
-        }
-        let s = first.neighbour(Dir::S).map(|c| gallop(self.leaves, i, c));
-        s.filter(|&m| self.north[m] as usize == i)
-            .map(|m| (m as u32, 1))
-    }
-
-    /// The label of piece `piece` (0: E, 1: N) of leaf `m` if it is a cut cell.
-    fn cut_piece(&self, m: usize, piece: usize) -> Option<u32> {
-        let k = self.leaves[m];
-        let at = self.cells.binary_search_by_key(&k, |c| c.key).ok()?;
-        let c = &self.cells[at];
-        c.cut().and(seed_labels(c)).map(|l| l[piece])
-    }
-
     /// The index of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
     /// cell north-east of `v`: `v` is its SW corner, or the midpoint of its S or W side.
     #[inline]
@@ -717,99 +605,4 @@ impl Ctx<'_> {
         };
         emit_leaf(&vertices, f, cell, labels[i], material, out);
     }
-}
-
-/// Where [`emit_leaf`] writes: triangles with their region, boundary edges with their tag.
-pub(crate) trait Sink {
-    fn tri(&mut self, a: u32, b: u32, c: u32, region: u32);
-    fn edge(&mut self, a: u32, b: u32, tag: u32);
-}
-
-/// The mesh vertices of one leaf, by index: corners SW, SE, NE, NW; the midpoints of its finer
-/// sides S, E, N, W; its Steiner centre.
-pub(crate) struct LeafVertices {
-    pub corners: [u32; 4],
-    pub mids: [Option<u32>; 4],
-    pub centre: Option<u32>,
-}
-
-/// The book's three cases for one leaf, then its boundary edges (the input segments this cell
-/// emits, then its sides on the border of Q), in the order both pipelines write them. `flags`
-/// is the leaf's flag byte; `label` its region (feature + 1, or 0) unless it is a cut cell.
-pub(crate) fn emit_leaf(
-    v: &LeafVertices,
-    flags: u8,
-    cell: Option<&CellInfo>,
-    label: u32,
-    material: &impl Fn(u32) -> u32,
-    out: &mut impl Sink,
-) {
-    let [sw, se, ne, nw] = v.corners;
-    if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
-        let inner = material(feat + 1);
-        let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
-        if slash {
-            out.tri(sw, se, ne, lower);
-            out.tri(sw, ne, nw, upper);
-            out.edge(sw, ne, feat + 1);
-        } else {
-            out.tri(sw, se, nw, lower);
-            out.tri(se, ne, nw, upper);
-            out.edge(se, nw, feat + 1);
-        }
-    } else if let Some(c) = v.centre {
-        // The boundary vertices counter-clockwise from SW, each corner followed by the
-        // midpoint of the side after it, if that side is finer.
-        let r = material(label);
-        let mut ring = [0u32; 8];
-        let mut m = 0;
-        for (corner, mid) in v.corners.iter().zip(&v.mids) {
-            for x in std::iter::once(corner).chain(mid) {
-                ring[m] = *x;
-                m += 1;
-            }
-        }
-        for t in 0..m {
-            out.tri(c, ring[t], ring[(t + 1) % m], r);
-        }
-    } else {
-        let r = material(label);
-        out.tri(sw, se, ne, r);
-        out.tri(sw, ne, nw, r);
-    }
-    let sides = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
-    if let Some(ci) = cell {
-        let m = input_sides(ci, flags);
-        for side in [S, E, N, W] {
-            if m & (1 << side) != 0 {
-                let (a, b) = sides[side];
-                out.edge(a, b, ci.sides[side] >> 1);
-            }
-        }
-    }
-    for side in [S, E, N, W] {
-        if flags & BORDER[side] != 0 {
-            let (a, b) = sides[side];
-            out.edge(a, b, BORDER_TAG);
-        }
-    }
-}
-
-/// Seed labels of a boundary cell: [E piece, N piece], if the record decides them.
-pub(crate) fn seed_labels(c: &CellInfo) -> Option<[u32; 2]> {
-    if let Some((slash, feat, upper_inside)) = c.cut() {
-        let inner = feat + 1;
-        let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
-        // A slash cell's E side is on its lower triangle, its N side on the upper one; both
-        // sides of a backslash cell are on the upper (NE) triangle.
-        return Some(if slash {
-            [lower, upper]
-        } else {
-            [upper, upper]
-        });
-    }
-    c.sides.iter().find(|&&v| v != 0).map(|&v| {
-        let l = if v & 1 != 0 { v >> 1 } else { 0 };
-        [l, l]
-    })
 }

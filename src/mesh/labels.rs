@@ -1,0 +1,109 @@
+//! Region labels along Morton order: each leaf learns which feature's interior holds it.
+
+use rayon::prelude::*;
+
+use crate::key::Dir;
+use crate::mesh::{seed_labels, Ctx, CHUNK};
+use crate::tree::gallop;
+
+impl Ctx<'_> {
+    /// Region labels (feature + 1, or 0) per leaf. A boundary cell is labelled from its record;
+    /// any other leaf takes the label its pusher pushes: the earlier leaf whose east or north
+    /// link reaches it. (For a cut cell the stored label is its E piece's; its triangles take
+    /// theirs from the record.)
+    ///
+    /// In parallel over chunks of the Morton order: within a chunk labels are pushed along the
+    /// links in order; a leaf whose pusher lies in an earlier chunk finds that pusher (the leaf
+    /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
+    /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
+    pub(super) fn labels(&self) -> Vec<u32> {
+        const PLACEHOLDER: u32 = 1 << 31;
+        let n = self.leaves.len();
+        let mut lab = vec![0u32; n];
+        let tables: Vec<Vec<(u32, usize)>> = lab
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(ci, labs)| {
+                let first = ci * CHUNK;
+                let end = first + labs.len();
+                let mut done = bitvec::bitvec![0; labs.len()];
+                let mut table: Vec<(u32, usize)> = Vec::new();
+                let mut c = self.cell_cursor(first);
+                for j in 0..labs.len() {
+                    let i = first + j;
+                    // The pieces touching the E and the N side.
+                    let [le, ln] = match self.cell(i, &mut c).and_then(seed_labels) {
+                        Some(seed) => seed,
+                        None if done[j] => [labs[j]; 2],
+                        None => match self.pusher(i) {
+                            Some(p) => {
+                                table.push(p);
+                                [PLACEHOLDER | (table.len() as u32 - 1); 2]
+                            }
+                            None => [0, 0], // the leaf at the origin: outside
+                        },
+                    };
+                    labs[j] = le;
+                    for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
+                        let t = t as usize;
+                        if t < end && !done[t - first] {
+                            labs[t - first] = l;
+                            done.set(t - first, true);
+                        }
+                    }
+                }
+                table
+            })
+            .collect();
+        // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
+        let mut resolved: Vec<Vec<u32>> = Vec::with_capacity(tables.len());
+        for table in &tables {
+            let r = table
+                .iter()
+                .map(|&(m, piece)| {
+                    let v = match self.cut_piece(m as usize, piece) {
+                        Some(v) => v,
+                        None => lab[m as usize],
+                    };
+                    if v & PLACEHOLDER != 0 {
+                        resolved[m as usize / CHUNK][(v & !PLACEHOLDER) as usize]
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            resolved.push(r);
+        }
+        lab.par_chunks_mut(CHUNK)
+            .zip(resolved.par_iter())
+            .for_each(|(labs, r)| {
+                for l in labs.iter_mut().filter(|l| **l & PLACEHOLDER != 0) {
+                    *l = r[(*l & !PLACEHOLDER) as usize];
+                }
+            });
+        lab
+    }
+
+    /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E
+    /// piece, 1: its N piece): the leaf west of `i`'s SW cell if its east link is `i`, else the
+    /// leaf south of it (one of the two always is; see `docs/ALGORITHM.md`). `None` at the origin.
+    fn pusher(&self, i: usize) -> Option<(u32, usize)> {
+        let k = self.leaves[i];
+        let first = k.first_cell();
+        let w = first.neighbour(Dir::W).map(|c| gallop(self.leaves, i, c));
+        if let Some(m) = w.filter(|&m| self.east[m] as usize == i) {
+            return Some((m as u32, 0));
+        }
+        let s = first.neighbour(Dir::S).map(|c| gallop(self.leaves, i, c));
+        s.filter(|&m| self.north[m] as usize == i)
+            .map(|m| (m as u32, 1))
+    }
+
+    /// The label of piece `piece` (0: E, 1: N) of leaf `m` if it is a cut cell.
+    fn cut_piece(&self, m: usize, piece: usize) -> Option<u32> {
+        let k = self.leaves[m];
+        let at = self.cells.binary_search_by_key(&k, |c| c.key).ok()?;
+        let c = &self.cells[at];
+        c.cut().and(seed_labels(c)).map(|l| l[piece])
+    }
+}
