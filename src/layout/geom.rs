@@ -157,6 +157,29 @@ impl Layout {
         })
     }
 
+    /// Every edge of every ring of the mesh domain (none without a domain).
+    pub(crate) fn domain_edges(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
+        self.domain
+            .iter()
+            .flatten()
+            .flat_map(|p| p.rings.iter())
+            .flat_map(|r| ring_edges(r))
+    }
+
+    /// The domain as a layout of one feature (material 1), for the passes that treat its
+    /// boundary like a feature's.
+    pub(crate) fn domain_layout(&self) -> Option<Layout> {
+        self.domain.as_ref().map(|d| Layout {
+            size_log2: self.size_log2,
+            features: vec![Feature {
+                name: String::new(),
+                material: 1,
+                polygons: d.clone(),
+            }],
+            domain: None,
+        })
+    }
+
     /// Every ring with its feature index and whether the feature's interior lies left of its
     /// edges (an outer ring counter-clockwise, or a hole clockwise).
     pub(crate) fn rings(&self) -> impl Iterator<Item = (u32, bool, &[Point])> + '_ {
@@ -267,6 +290,31 @@ pub(crate) fn segment_meets_box(a: Point, b: Point, x0: i64, y0: i64, x1: i64, y
     !(s.iter().all(|&v| v > 0) || s.iter().all(|&v| v < 0))
 }
 
+/// True if the closed segment `a`–`b` (grid points, octilinear) meets the open box
+/// `(x0,x1) × (y0,y1)` (grid coordinates). Exact: where such a segment meets the open box it
+/// holds a point at least half a unit inside it (a unit cell's centre, or a stretch of an axis
+/// line an integer away from the sides), so the closed box shrunk by half a unit decides, in
+/// doubled coordinates.
+pub(crate) fn segment_meets_open_box(
+    a: Point,
+    b: Point,
+    x0: i64,
+    y0: i64,
+    x1: i64,
+    y1: i64,
+) -> bool {
+    x1 > x0
+        && y1 > y0
+        && segment_meets_box(
+            [2 * a[0], 2 * a[1]],
+            [2 * b[0], 2 * b[1]],
+            2 * x0 + 1,
+            2 * y0 + 1,
+            2 * x1 - 1,
+            2 * y1 - 1,
+        )
+}
+
 /// The unit steps of an octilinear edge: `(step, count)` with `a + count * step == b`.
 #[inline]
 pub(crate) fn steps(a: Point, b: Point) -> ([i64; 2], i64) {
@@ -293,6 +341,21 @@ mod tests {
         assert!(segment_meets_box([0, 3], [3, 0], 0, 0, 2, 2));
         assert!(!segment_meets_box([0, 5], [5, 0], 0, 0, 2, 2));
         assert!(segment_meets_box([0, 4], [4, 0], 0, 0, 2, 2));
+    }
+
+    #[test]
+    fn open_box_predicate() {
+        // Along a side, or through a corner only: no.
+        assert!(!segment_meets_open_box([0, 2], [4, 2], 0, 0, 2, 2));
+        assert!(!segment_meets_open_box([2, 2], [4, 4], 0, 0, 2, 2));
+        assert!(!segment_meets_open_box([0, 2], [2, 0], 0, 0, 1, 1));
+        // Through the inside.
+        assert!(segment_meets_open_box([1, -3], [1, 5], 0, 0, 2, 2));
+        assert!(segment_meets_open_box([0, 0], [1, 1], 0, 0, 1, 1));
+        assert!(segment_meets_open_box([0, 1], [1, 0], 0, 0, 2, 2));
+        // An end point inside.
+        assert!(segment_meets_open_box([1, 1], [1, 5], 0, 0, 2, 2));
+        assert!(!segment_meets_open_box([1, 2], [1, 5], 0, 0, 2, 2));
     }
 
     #[test]

@@ -19,7 +19,7 @@ mod mesh;
 
 use crate::error::Error;
 use crate::key::{Dir, Key, MAX_LEVEL};
-use crate::layout::geom::{segment_meets_box, Edge, Layout};
+use crate::layout::geom::{segment_meets_box, segment_meets_open_box, Edge, Layout, Point};
 use crate::tree::Balance;
 use crate::tree::LinearTree;
 
@@ -193,17 +193,23 @@ impl PointerTree {
     }
 
     /// CreateQuadtree for a polygon set: split while a square is larger than a grid unit and
-    /// its closed square meets a polygon boundary. Each node passes down the edges that meet it.
+    /// its closed square meets a polygon boundary, or its open interior meets the boundary of
+    /// the mesh domain. Each node passes down the edges that meet it.
     pub fn from_layout(layout: &Layout) -> PointerTree {
         let mut t = PointerTree::with_root(layout.size_log2()).expect("layout depth is valid");
         let edges: Vec<Edge> = layout.edges().collect();
-        t.build_layout(0, &edges);
+        let u = layout.size() as i64;
+        let domain: Vec<(Point, Point)> = layout
+            .domain_edges()
+            .filter(|&(a, b)| segment_meets_open_box(a, b, 0, 0, u, u))
+            .collect();
+        t.build_layout(0, &edges, &domain);
         t
     }
 
-    fn build_layout(&mut self, v: NodeId, edges: &[Edge]) {
+    fn build_layout(&mut self, v: NodeId, edges: &[Edge], domain: &[(Point, Point)]) {
         let key = self.key(v);
-        if edges.is_empty() || key.level() >= self.size_log2 {
+        if edges.is_empty() && domain.is_empty() || key.level() >= self.size_log2 {
             return;
         }
         let kids = self.split(v);
@@ -217,7 +223,12 @@ impl PointerTree {
                 .filter(|e| segment_meets_box(e.a, e.b, x0, y0, x0 + s, y0 + s))
                 .copied()
                 .collect();
-            self.build_layout(c, &mine);
+            let mine_domain: Vec<(Point, Point)> = domain
+                .iter()
+                .filter(|&&(a, b)| segment_meets_open_box(a, b, x0, y0, x0 + s, y0 + s))
+                .copied()
+                .collect();
+            self.build_layout(c, &mine, &mine_domain);
         }
     }
 

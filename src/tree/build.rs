@@ -221,9 +221,87 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
     blocks
 }
 
+/// The deepest squares whose *open interior* meets the boundary of the layout's mesh domain
+/// (SPEC: those are split too), as keys at mixed levels, unsorted. An axis-parallel edge on the
+/// line x = c lies on the midline of the squares of side 2^(v+1), v the number of trailing
+/// zero bits of c, that straddle it, and on grid lines of every finer square; a diagonal edge
+/// crosses the side-2 block around each unit cell it cuts.
+fn domain_blocks(layout: &Layout) -> Vec<Key> {
+    let d = layout.size_log2();
+    let u = layout.size() as i64;
+    let shift = MAX_LEVEL - d;
+    let mut out = Vec::new();
+    if d == 0 {
+        return out; // a unit square is never split
+    }
+    let mut push = |x: i64, y: i64, side: i64| {
+        let level = d - side.trailing_zeros();
+        out.push(Key::from_xy(
+            (x as u32) << shift,
+            (y as u32) << shift,
+            level,
+        ));
+    };
+    for (a, b) in layout.domain_edges() {
+        let (st, n) = steps(a, b);
+        if st[0] != 0 && st[1] != 0 {
+            for t in 0..n {
+                let (cx, cy) = (a[0] + t * st[0], a[1] + t * st[1]);
+                let (cx, cy) = (cx.min(cx + st[0]), cy.min(cy + st[1]));
+                push(cx & !1, cy & !1, 2);
+            }
+            continue;
+        }
+        // Axis-parallel: `c` across, `[lo, hi]` along.
+        let vertical = st[0] == 0;
+        let (c, lo, hi) = if vertical {
+            (a[0], a[1].min(b[1]), a[1].max(b[1]))
+        } else {
+            (a[1], a[0].min(b[0]), a[0].max(b[0]))
+        };
+        if c <= 0 || c >= u {
+            continue; // on the border of Q: inside no square
+        }
+        let side = 2i64 << c.trailing_zeros();
+        let across = c - side / 2;
+        // Squares whose open span along the edge meets (lo, hi).
+        let mut along = lo.div_euclid(side) * side;
+        while along < hi {
+            if vertical {
+                push(across, along, side);
+            } else {
+                push(along, across, side);
+            }
+            along += side;
+        }
+    }
+    out
+}
+
+/// The blocks to split for a layout: those of [`split_blocks`] and, with a mesh domain, of
+/// [`domain_blocks`], sorted, without the ones that hold another (their split is implied).
+fn all_blocks(layout: &Layout) -> Vec<Key> {
+    let mut blocks = split_blocks(layout);
+    if layout.domain().is_none() {
+        return blocks;
+    }
+    blocks.extend(domain_blocks(layout));
+    blocks.par_sort_unstable();
+    blocks.dedup();
+    // An ancestor sorts just before its descendants.
+    let mut keep: Vec<Key> = Vec::with_capacity(blocks.len());
+    for (i, &b) in blocks.iter().enumerate() {
+        if blocks.get(i + 1).is_none_or(|&next| !b.contains(next)) {
+            keep.push(b);
+        }
+    }
+    keep
+}
+
 impl LinearTree {
     /// The quadtree of a polygon set (the mesh's quadtree): a square is split while its side is
-    /// larger than one grid unit and its closed square meets the boundary of some polygon.
+    /// larger than one grid unit and its closed square meets the boundary of some polygon, or
+    /// its open interior meets the boundary of the layout's mesh domain.
     ///
     /// Runs in O(p(S) log p(S)): every edge marks the side-2 blocks it touches (a handful per
     /// unit of length), and the leaves are the children of those blocks plus the coarsest
@@ -239,7 +317,7 @@ impl LinearTree {
     /// ```
     pub fn from_layout(layout: &Layout) -> LinearTree {
         let d = layout.size_log2();
-        let blocks = split_blocks(layout);
+        let blocks = all_blocks(layout);
         if blocks.is_empty() {
             return LinearTree::from_sorted_unchecked(d, vec![Key::ROOT]);
         }
