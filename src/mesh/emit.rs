@@ -36,49 +36,104 @@ pub(crate) struct LeafVertices {
     pub centre: Option<u32>,
 }
 
+/// What the mesh domain does at one leaf (only for layouts with a domain).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LeafDomain {
+    /// Bits (S, E, N, W) set where the piece of the leaf touching that side is inside the
+    /// domain: all four alike unless the domain's boundary cuts the leaf.
+    pub sides: u8,
+    /// The domain's boundary cuts this unit cell along its SW–NE (true) or NW–SE diagonal.
+    pub cut: Option<bool>,
+    /// Whether the leaves across the E and N sides are inside the domain where they touch this
+    /// leaf: bit 0 the E side (its lower half if finer), bit 1 the upper half of a finer E side
+    /// (else as bit 0); bit 2 the N side (its east half if finer), bit 3 the west half of a
+    /// finer N side (else as bit 2). Unused on the border of Q.
+    pub across: u8,
+}
+
+impl LeafDomain {
+    fn inside(&self, side: usize) -> bool {
+        self.sides & (1 << side) != 0
+    }
+}
+
 /// The book's three cases for one leaf, then its boundary edges (the input segments this cell
 /// emits, then its sides on the border of Q), in the order both pipelines write them. `flags`
 /// is the leaf's flag byte; `label` its region (feature + 1, or 0) unless it is a cut cell.
+///
+/// With a mesh domain (`domain` given), only the triangles inside it are written, a unit cell
+/// cut by the domain's boundary is split along it, and the boundary edges on the domain's
+/// boundary take the place of those on the border of Q: after the input segments come the
+/// domain's diagonal, the E side's and the N side's pieces where the domain ends there, then
+/// the sides on the border of Q that are inside. Each is oriented with the domain on its left.
 pub(crate) fn emit_leaf(
     v: &LeafVertices,
     flags: u8,
     cell: Option<&CellInfo>,
     label: u32,
     material: &impl Fn(u32) -> u32,
+    domain: Option<&LeafDomain>,
     out: &mut impl Sink,
 ) {
     let [sw, se, ne, nw] = v.corners;
-    if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
-        let inner = material(feat + 1);
-        let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
-        if slash {
-            out.tri(sw, se, ne, lower);
-            out.tri(sw, ne, nw, upper);
-            out.edge(sw, ne, feat + 1);
+    // Which triangles to keep: those below / above a diagonal, or all of an uncut leaf.
+    let (keep_lower, keep_upper) = match domain {
+        None => (true, true),
+        Some(d) => (d.inside(S), d.inside(N)),
+    };
+    let copper_cut = cell.and_then(CellInfo::cut);
+    let domain_cut = domain.and_then(|d| d.cut);
+    if copper_cut.is_some() || domain_cut.is_some() {
+        let (slash, lower, upper) = match copper_cut {
+            Some((slash, feat, upper_inside)) => {
+                let inner = material(feat + 1);
+                let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
+                (slash, lower, upper)
+            }
+            None => {
+                let r = material(label);
+                (domain_cut == Some(true), r, r)
+            }
+        };
+        let (lo, hi) = if slash {
+            ([sw, se, ne], [sw, ne, nw])
         } else {
-            out.tri(sw, se, nw, lower);
-            out.tri(se, ne, nw, upper);
-            out.edge(se, nw, feat + 1);
+            ([sw, se, nw], [se, ne, nw])
+        };
+        if keep_lower {
+            out.tri(lo[0], lo[1], lo[2], lower);
         }
-    } else if let Some(c) = v.centre {
-        // The boundary vertices counter-clockwise from SW, each corner followed by the
-        // midpoint of the side after it, if that side is finer.
-        let r = material(label);
-        let mut ring = [0u32; 8];
-        let mut m = 0;
-        for (corner, mid) in v.corners.iter().zip(&v.mids) {
-            for x in std::iter::once(corner).chain(mid) {
-                ring[m] = *x;
-                m += 1;
+        if keep_upper {
+            out.tri(hi[0], hi[1], hi[2], upper);
+        }
+        if let Some((slash, feat, _)) = copper_cut {
+            if slash {
+                out.edge(sw, ne, feat + 1);
+            } else {
+                out.edge(se, nw, feat + 1);
             }
         }
-        for t in 0..m {
-            out.tri(c, ring[t], ring[(t + 1) % m], r);
+    } else if keep_lower {
+        if let Some(c) = v.centre {
+            // The boundary vertices counter-clockwise from SW, each corner followed by the
+            // midpoint of the side after it, if that side is finer.
+            let r = material(label);
+            let mut ring = [0u32; 8];
+            let mut m = 0;
+            for (corner, mid) in v.corners.iter().zip(&v.mids) {
+                for x in std::iter::once(corner).chain(mid) {
+                    ring[m] = *x;
+                    m += 1;
+                }
+            }
+            for t in 0..m {
+                out.tri(c, ring[t], ring[(t + 1) % m], r);
+            }
+        } else {
+            let r = material(label);
+            out.tri(sw, se, ne, r);
+            out.tri(sw, ne, nw, r);
         }
-    } else {
-        let r = material(label);
-        out.tri(sw, se, ne, r);
-        out.tri(sw, ne, nw, r);
     }
     let sides = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
     if let Some(ci) = cell {
@@ -90,8 +145,46 @@ pub(crate) fn emit_leaf(
             }
         }
     }
-    for side in [S, E, N, W] {
+    let Some(d) = domain else {
+        for side in [S, E, N, W] {
+            if flags & BORDER[side] != 0 {
+                let (a, b) = sides[side];
+                out.edge(a, b, BORDER_TAG);
+            }
+        }
+        return;
+    };
+    // The domain's boundary, with the domain on the left of each edge.
+    let mut directed = |a: u32, b: u32, left_inside: bool| {
+        if left_inside {
+            out.edge(a, b, BORDER_TAG);
+        } else {
+            out.edge(b, a, BORDER_TAG);
+        }
+    };
+    match d.cut {
+        Some(true) => directed(sw, ne, d.inside(N)),
+        Some(false) => directed(se, nw, d.inside(S)),
+        None => {}
+    }
+    for (side, bit, end) in [(E, 0, ne), (N, 2, nw)] {
         if flags & BORDER[side] != 0 {
+            continue;
+        }
+        let start = sides[side].0;
+        let here = d.inside(side);
+        let halves = match v.mids[side] {
+            Some(m) => [(start, m, bit), (m, end, bit + 1)],
+            None => [(start, end, bit), (start, start, 8)],
+        };
+        for (a, b, bit) in halves {
+            if bit < 8 && here != (d.across & (1 << bit) != 0) {
+                directed(a, b, here);
+            }
+        }
+    }
+    for side in [S, E, N, W] {
+        if flags & BORDER[side] != 0 && d.inside(side) {
             let (a, b) = sides[side];
             out.edge(a, b, BORDER_TAG);
         }

@@ -2,8 +2,8 @@
 
 use rayon::prelude::*;
 
-use crate::key::Dir;
-use crate::mesh::{seed_labels, Ctx, CHUNK};
+use crate::key::{Dir, Key};
+use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
 use crate::tree::gallop;
 
 impl Ctx<'_> {
@@ -16,7 +16,10 @@ impl Ctx<'_> {
     /// links in order; a leaf whose pusher lies in an earlier chunk finds that pusher (the leaf
     /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
     /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
-    pub(super) fn labels(&self) -> Vec<u32> {
+    ///
+    /// `recs` are the features' records, or (for the mesh domain) the domain's, whose labels
+    /// are then 1 inside the domain and 0 outside.
+    pub(super) fn labels(&self, recs: Records<'_>) -> Vec<u32> {
         const PLACEHOLDER: u32 = 1 << 31;
         let n = self.leaves.len();
         let mut lab = vec![0u32; n];
@@ -28,11 +31,11 @@ impl Ctx<'_> {
                 let end = first + labs.len();
                 let mut done = bitvec::bitvec![0; labs.len()];
                 let mut table: Vec<(u32, usize)> = Vec::new();
-                let mut c = self.cell_cursor(first);
+                let mut c = recs.cursor(self.leaves[first]);
                 for j in 0..labs.len() {
                     let i = first + j;
                     // The pieces touching the E and the N side.
-                    let [le, ln] = match self.cell(i, &mut c).and_then(seed_labels) {
+                    let [le, ln] = match recs.at(self.leaves[i], &mut c).and_then(seed_labels) {
                         Some(seed) => seed,
                         None if done[j] => [labs[j]; 2],
                         None => match self.pusher(i) {
@@ -61,7 +64,7 @@ impl Ctx<'_> {
             let r = table
                 .iter()
                 .map(|&(m, piece)| {
-                    let v = match self.cut_piece(m as usize, piece) {
+                    let v = match Self::cut_piece(recs, self.leaves[m as usize], piece) {
                         Some(v) => v,
                         None => lab[m as usize],
                     };
@@ -99,11 +102,8 @@ impl Ctx<'_> {
             .map(|m| (m as u32, 1))
     }
 
-    /// The label of piece `piece` (0: E, 1: N) of leaf `m` if it is a cut cell.
-    fn cut_piece(&self, m: usize, piece: usize) -> Option<u32> {
-        let k = self.leaves[m];
-        let at = self.cells.binary_search_by_key(&k, |c| c.key).ok()?;
-        let c = &self.cells[at];
-        c.cut().and(seed_labels(c)).map(|l| l[piece])
+    /// The label of piece `piece` (0: E, 1: N) of leaf `k` if it is a cut cell.
+    fn cut_piece(recs: Records<'_>, k: Key, piece: usize) -> Option<u32> {
+        recs.cut_at(k).and_then(seed_labels).map(|l| l[piece])
     }
 }

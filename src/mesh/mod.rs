@@ -28,12 +28,14 @@
 //! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
 
 pub(crate) mod boundary;
+mod domain;
 mod emit;
 mod labels;
 mod validate;
 
+use domain::Count;
 use emit::input_sides;
-pub(crate) use emit::{emit_leaf, seed_labels, LeafVertices, Sink, BORDER, FINER};
+pub(crate) use emit::{emit_leaf, seed_labels, LeafDomain, LeafVertices, Sink, BORDER, FINER};
 
 pub use validate::MeshStats;
 
@@ -133,14 +135,51 @@ const OWNED: [Owned; 256] = {
     t
 };
 
+/// Boundary records sorted by cell, merged with the Morton-ordered leaves.
+#[derive(Clone, Copy)]
+struct Records<'a> {
+    cells: &'a [CellInfo],
+    /// A record belongs to the leaf holding its unit cell, not only to a leaf equal to it (the
+    /// domain's boundary runs along the sides of coarse leaves).
+    containing: bool,
+}
+
+impl<'a> Records<'a> {
+    fn cursor(&self, leaf: Key) -> usize {
+        self.cells.partition_point(|c| c.key < leaf)
+    }
+
+    /// The record of `leaf`, advancing the merge cursor `c` (leaves in order).
+    #[inline]
+    fn at(&self, leaf: Key, c: &mut usize) -> Option<&'a CellInfo> {
+        while *c < self.cells.len() && self.cells[*c].key < leaf {
+            *c += 1;
+        }
+        let r = self.cells.get(*c)?;
+        (r.key == leaf || self.containing && leaf.contains(r.key)).then_some(r)
+    }
+
+    /// The record of a unit leaf cut by a diagonal.
+    fn cut_at(&self, leaf: Key) -> Option<&'a CellInfo> {
+        let at = self.cells.binary_search_by_key(&leaf, |c| c.key).ok()?;
+        Some(&self.cells[at]).filter(|c| c.diag != 0)
+    }
+}
+
 /// Everything the passes share.
 struct Ctx<'a> {
     leaves: &'a [Key],
-    cells: &'a [CellInfo],
+    /// The features' boundary records.
+    copper: Records<'a>,
+    /// The mesh domain's, if the layout has one.
+    domain: Option<Records<'a>>,
     /// Leaf holding the cell east of / north of the leaf's SW corner, or NONE at the border.
     east: Vec<u32>,
     north: Vec<u32>,
     flags: Vec<u8>,
+    /// With a domain: per leaf, bits (S, E, N, W) set where the piece touching that side lies
+    /// inside the domain (all four alike unless the domain's boundary cuts the leaf).
+    dsides: Vec<u8>,
 }
 
 const CHUNK: usize = 1 << 12;
@@ -168,24 +207,32 @@ impl Ctx<'_> {
             && (f & FINER[N] == 0 || level(self.east[self.north[i] as usize]) == want)
     }
 
-    /// The boundary record of leaf `i`, advancing the merge cursor `c`.
+    /// The features' boundary record of leaf `i`, advancing the merge cursor `c`.
     #[inline]
-    fn cell(&self, i: usize, c: &mut usize) -> Option<&CellInfo> {
-        let k = self.leaves[i];
-        while *c < self.cells.len() && self.cells[*c].key < k {
-            *c += 1;
-        }
-        self.cells.get(*c).filter(|ci| ci.key == k)
+    fn cell<'c>(&'c self, i: usize, c: &mut usize) -> Option<&'c CellInfo> {
+        self.copper.at(self.leaves[i], c)
     }
 
     fn cell_cursor(&self, first_leaf: usize) -> usize {
-        let k = self.leaves[first_leaf];
-        self.cells.partition_point(|c| c.key < k)
+        self.copper.cursor(self.leaves[first_leaf])
     }
 
     /// (triangles, boundary edges) of leaf `i`.
     #[inline]
     fn counts(&self, i: usize, cell: Option<&CellInfo>) -> (u32, u32) {
+        if self.domain.is_some() {
+            // Which triangles and edges a leaf keeps depends on the domain around it: count
+            // what the emitter writes.
+            let mut count = Count::default();
+            let v = LeafVertices {
+                corners: [0; 4],
+                mids: [0, 1, 2, 3].map(|side| (self.flags[i] & FINER[side] != 0).then_some(0)),
+                centre: self.steiner(i).then_some(0),
+            };
+            let dom = self.leaf_domain(i);
+            emit_leaf(&v, self.flags[i], cell, 0, &|_| 0, Some(&dom), &mut count);
+            return (count.triangles, count.edges);
+        }
         let f = self.flags[i];
         let tris = if self.steiner(i) {
             4 + (f & 15).count_ones()
@@ -321,23 +368,41 @@ impl Mesh {
             return Err(Error::InvalidTree("the tree is not edge-balanced".into()));
         }
         let flags: Vec<u8> = flags.into_iter().map(AtomicU8::into_inner).collect();
-        let ctx = Ctx {
+        let dom_layout = layout.domain_layout();
+        let dcells = dom_layout.as_ref().map(boundary_cells);
+        let mut ctx = Ctx {
             leaves,
-            cells: &cells,
+            copper: Records {
+                cells: &cells,
+                containing: false,
+            },
+            domain: dcells.as_deref().map(|cells| Records {
+                cells,
+                containing: true,
+            }),
             east,
             north,
             flags,
+            dsides: Vec::new(),
         };
 
-        // Pass 2: counts per chunk.
+        // Labels along Morton order: [piece touching E side, piece touching N side]. With a
+        // domain, which pieces of each leaf lie inside it, from the domain's own labels.
+        let labels = ctx.labels(ctx.copper);
+        if let Some(recs) = ctx.domain {
+            let inside = ctx.labels(recs);
+            ctx.dsides = ctx.domain_sides(recs, &inside);
+        }
+
+        // Counts per chunk: owned vertices, triangles, boundary edges, leaves with triangles.
         let mut vbase = vec![0u32; n];
-        let totals: Vec<[u32; 3]> = vbase
+        let totals: Vec<[u32; 4]> = vbase
             .par_chunks_mut(CHUNK)
             .enumerate()
             .map(|(ci, vb)| {
                 let first = ci * CHUNK;
                 let mut c = ctx.cell_cursor(first);
-                let mut t = [0u32; 3];
+                let mut t = [0u32; 4];
                 for (j, slot) in vb.iter_mut().enumerate() {
                     let i = first + j;
                     let cell = ctx.cell(i, &mut c);
@@ -345,13 +410,14 @@ impl Mesh {
                     {
                         // Neither happens for a balanced tree of the layout: a cut cell is a
                         // unit square, and a finer side has exactly two leaves.
-                        return [u32::MAX; 3];
+                        return [u32::MAX; 4];
                     }
                     *slot = t[0];
                     t[0] += ctx.owned(i).count;
                     let (tr, b) = ctx.counts(i, cell);
                     t[1] += tr;
                     t[2] += b;
+                    t[3] += (tr > 0) as u32;
                 }
                 t
             })
@@ -365,6 +431,7 @@ impl Mesh {
         let (voff, nv) = offsets(&col(0));
         let (toff, nt) = offsets(&col(1));
         let nb = offsets(&col(2)).1;
+        let nl = offsets(&col(3)).1;
         if nv >= u32::MAX as usize {
             return Err(Error::InvalidTree(
                 "too many vertices for u32 indices".into(),
@@ -375,10 +442,7 @@ impl Mesh {
             .zip(voff.par_iter())
             .for_each(|(vb, &o)| vb.iter_mut().for_each(|v| *v += o as u32));
 
-        // Pass 3: labels along Morton order: [piece touching E side, piece touching N side].
-        let labels = ctx.labels();
-
-        // Pass 4: fill.
+        // Fill.
         let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
         let material = |lab: u32| {
             if lab == 0 {
@@ -394,9 +458,9 @@ impl Mesh {
             regions: vec![0; nt],
             boundary_edges: vec![0; 2 * nb],
             boundary_tags: vec![0; nb],
-            leaf_offsets: vec![0; n + 1],
+            leaf_offsets: vec![0; nl + 1],
         };
-        mesh.leaf_offsets[n] = nt as u32;
+        mesh.leaf_offsets[nl] = nt as u32;
         let lens = |t: usize, scale: usize| -> Vec<usize> {
             totals.iter().map(|x| x[t] as usize * scale).collect()
         };
@@ -405,10 +469,7 @@ impl Mesh {
         let rs = split_slices(&mut mesh.regions, &lens(1, 1));
         let bs = split_slices(&mut mesh.boundary_edges, &lens(2, 2));
         let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
-        let leaf_lens: Vec<usize> = (0..totals.len())
-            .map(|ci| CHUNK.min(n - ci * CHUNK))
-            .collect();
-        let ls = split_slices(&mut mesh.leaf_offsets[..n], &leaf_lens);
+        let ls = split_slices(&mut mesh.leaf_offsets[..nl], &lens(3, 1));
         let shift = MAX_LEVEL - layout.size_log2();
         vs.into_par_iter()
             .zip(ts)
@@ -430,12 +491,20 @@ impl Mesh {
                 };
                 let first = ci * CHUNK;
                 let mut c = ctx.cell_cursor(first);
-                for (i, l) in (first..).zip(ls.iter_mut()) {
-                    *l = (toff[ci] + out.nt) as u32;
+                let mut leaf = 0;
+                for i in first..(first + CHUNK).min(n) {
                     let cell = ctx.cell(i, &mut c);
+                    let before = out.nt;
                     ctx.fill_leaf(i, cell, &vbase, &labels, &material, shift, &mut out);
+                    if out.nt > before {
+                        ls[leaf] = (toff[ci] + before) as u32;
+                        leaf += 1;
+                    }
                 }
             });
+        if ctx.domain.is_some() {
+            mesh.drop_unused_vertices();
+        }
         Ok(mesh)
     }
 }
@@ -603,6 +672,7 @@ impl Ctx<'_> {
             ],
             centre: steiner.then(|| base + own.centre),
         };
-        emit_leaf(&vertices, f, cell, labels[i], material, out);
+        let dom = self.domain.is_some().then(|| self.leaf_domain(i));
+        emit_leaf(&vertices, f, cell, labels[i], material, dom.as_ref(), out);
     }
 }

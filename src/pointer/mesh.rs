@@ -6,9 +6,9 @@
 use std::collections::HashMap;
 
 use crate::key::{Dir, Key, MAX_LEVEL};
-use crate::layout::geom::Layout;
+use crate::layout::geom::{Layout, Polygon};
 use crate::mesh::boundary::{boundary_cells, CellInfo, E, N, S, W};
-use crate::mesh::{emit_leaf, LeafVertices, Mesh, BORDER, FINER};
+use crate::mesh::{emit_leaf, LeafDomain, LeafVertices, Mesh, BORDER, FINER};
 use crate::pointer::{NodeId, PointerTree};
 
 /// What the neighbour recursion says about one leaf's sides (S, E, N, W).
@@ -155,6 +155,61 @@ impl PointerTree {
             labels.insert(v, lab);
         }
 
+        // The domain, if any: which pieces of each leaf lie inside it, by point-in-polygon tests
+        // (a leaf's centre, or the middle of each half of a cut cell), and its cut cells.
+        let domain = layout.domain();
+        let dcells = layout.domain_layout().map(|d| boundary_cells(&d));
+        let dcut = |k: Key| -> Option<bool> {
+            let cells = dcells.as_ref()?;
+            let at = cells.binary_search_by_key(&k, |c| c.key).ok()?;
+            cells[at].cut().map(|(slash, _, _)| slash)
+        };
+        let mut dsides: HashMap<NodeId, u8> = HashMap::new();
+        if let Some(domain) = domain {
+            for &v in &leaves {
+                let k = self.key(v);
+                let (x, y, s) = (k.x() >> shift, k.y() >> shift, k.side() >> shift);
+                let at = |dx: u32, dy: u32| {
+                    let p = [4 * x as i64 + dx as i64, 4 * y as i64 + dy as i64];
+                    in_polygons(domain, p) as u8
+                };
+                let bits = match dcut(k) {
+                    // Lower piece (SE half) touches S and E; upper (NW half) N and W.
+                    Some(true) => {
+                        let (lo, up) = (at(3, 1), at(1, 3));
+                        lo << S | lo << E | up << N | up << W
+                    }
+                    // Lower piece (SW half) touches S and W; upper (NE half) N and E.
+                    Some(false) => {
+                        let (lo, up) = (at(1, 1), at(3, 3));
+                        lo << S | up << E | up << N | lo << W
+                    }
+                    None => 15 * at(2 * s, 2 * s),
+                };
+                dsides.insert(v, bits);
+            }
+        }
+        let leaf_domain = |v: NodeId, sd: &Sides| -> LeafDomain {
+            let bit = |w: NodeId, side: usize| dsides[&w] >> side & 1;
+            // The leaves across a side, in the emitter's order: whole, or both halves.
+            let across = |d: Dir, finer: bool, facing: [usize; 2], side: usize| -> u8 {
+                let Some(mu) = self.neighbor(v, d) else {
+                    return 0;
+                };
+                match self.children(mu).filter(|_| finer) {
+                    Some(c) => bit(c[facing[0]], side) | bit(c[facing[1]], side) << 1,
+                    None => bit(mu, side) * 3,
+                }
+            };
+            // E: lower (SW child) then upper (NW child); N: east (SE child) then west (SW child).
+            LeafDomain {
+                sides: dsides[&v],
+                cut: dcut(self.key(v)),
+                across: across(Dir::E, sd.finer[E], [0, 2], W)
+                    | across(Dir::N, sd.finer[N], [1, 0], S) << 2,
+            }
+        };
+
         // Triangles and boundary edges, by the book's cases as the linear pipeline applies them.
         let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
         let material = |lab: u32| {
@@ -192,17 +247,61 @@ impl PointerTree {
                 ],
                 centre: sd.finer.iter().any(|&f| f).then(|| at([x + h, y + h])),
             };
-            mesh.leaf_offsets.push(mesh.regions.len() as u32);
+            let dom = domain.map(|_| leaf_domain(v, sd));
+            let before = mesh.regions.len() as u32;
             emit_leaf(
                 &vertices,
                 sd.flags(),
                 cell,
                 labels[&v][0],
                 &material,
+                dom.as_ref(),
                 &mut mesh,
             );
+            if mesh.regions.len() as u32 > before {
+                mesh.leaf_offsets.push(before);
+            }
         }
         mesh.leaf_offsets.push(mesh.regions.len() as u32);
+        if domain.is_some() {
+            // Only the vertices the kept triangles and edges use, in their order.
+            let mut used = vec![false; mesh.vertices.len()];
+            for &v in mesh.triangles.iter().chain(&mesh.boundary_edges) {
+                used[v as usize] = true;
+            }
+            let mut new_index = vec![u32::MAX; used.len()];
+            let mut kept = Vec::new();
+            for (v, p) in mesh.vertices.iter().enumerate() {
+                if used[v] {
+                    new_index[v] = kept.len() as u32;
+                    kept.push(*p);
+                }
+            }
+            mesh.vertices = kept;
+            for v in mesh.triangles.iter_mut().chain(&mut mesh.boundary_edges) {
+                *v = new_index[*v as usize];
+            }
+        }
         mesh
     }
+}
+
+/// Even-odd test of a point given times 4 against the rings of `polygons`; the point must not
+/// lie on a ring.
+fn in_polygons(polygons: &[Polygon], p: [i64; 2]) -> bool {
+    let mut inside = false;
+    for r in polygons.iter().flat_map(|p| &p.rings) {
+        for i in 0..r.len() {
+            let (a, b) = (r[i], r[(i + 1) % r.len()]);
+            let (ax, ay, bx, by) = (4 * a[0], 4 * a[1], 4 * b[0], 4 * b[1]);
+            if (ay > p[1]) != (by > p[1]) {
+                // Is the crossing right of p? (exact, scaled by by - ay)
+                let lhs = (ax - p[0]) * (by - ay) + (p[1] - ay) * (bx - ax);
+                if (lhs > 0) == (by > ay) {
+                    inside = !inside;
+                }
+            }
+        }
+    }
+    inside
 }
