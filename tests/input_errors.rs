@@ -1617,3 +1617,153 @@ fn hundred_thousand_components_timing() {
         assert!(tv.as_secs_f64() < 1.0, "validate_layout took {tv:?}");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The mesh domain (SPEC, "The mesh domain").
+
+/// A document with the given features and `"domain": geometry`.
+fn with_domain(size: &str, features: &[String], domain: &str) -> String {
+    format!(
+        r#"{{"type": "FeatureCollection", "size": {size}, "features": [{}], "domain": {domain}}}"#,
+        features.join(", ")
+    )
+}
+
+#[test]
+fn domain_structure_and_ring_errors_name_the_domain() {
+    let pad = feat("pad", &poly(&[&rect(4, 4, 6, 6)]));
+    let f = std::slice::from_ref(&pad);
+    expect(
+        &with_domain("16", f, "3"),
+        K::UnsupportedGeometry,
+        &["\"domain\" is a number"],
+    );
+    expect(
+        &with_domain("16", f, r#"{"type": "Point", "coordinates": [1, 1]}"#),
+        K::UnsupportedGeometry,
+        &["domain", "Point"],
+    );
+    expect(
+        &with_domain("16", f, &poly(&[&rect(0, 0, 17, 8)])),
+        K::CoordinateTooLarge,
+        &["domain, polygon 0, ring 0 (outer), position 1"],
+    );
+    expect(
+        &with_domain("16", f, &poly(&[&[[0, 0], [8, 0], [3, 9]]])),
+        K::NotOctilinear,
+        &["domain, polygon 0, ring 0"],
+    );
+    expect(
+        &with_domain("16", f, &poly(&[&[[0, 0], [8, 8], [8, 0], [0, 8]]])),
+        K::SelfIntersection,
+        &["domain, polygon 0, ring 0"],
+    );
+    expect(
+        &with_domain("16", f, &poly(&[&rect(0, 0, 10, 10), &rect(8, 8, 12, 12)])),
+        K::HoleNotInside,
+        &["domain, polygon 0"],
+    );
+    expect(
+        &with_domain(
+            "16",
+            f,
+            &poly(&[&rect(0, 0, 12, 12), &rect(1, 1, 3, 3), &rect(3, 1, 5, 3)]),
+        ),
+        K::HolesOverlap,
+        &["domain, polygon 0"],
+    );
+    expect(
+        &with_domain(
+            "16",
+            f,
+            &multi(&[&[&rect(0, 0, 10, 10)], &[&rect(10, 0, 14, 4)]]),
+        ),
+        K::ComponentsIntersect,
+        &["domain, polygon 0", "domain, polygon 1"],
+    );
+    expect(
+        &with_domain(
+            "16",
+            f,
+            &multi(&[&[&rect(0, 0, 10, 10)], &[&rect(2, 2, 3, 3)]]),
+        ),
+        K::ComponentInside,
+        &["domain, polygon 1", "lies inside domain, polygon 0"],
+    );
+    // A domain without features, and one with null: fine.
+    ok(&with_domain("16", &[], &poly(&[&rect(0, 0, 10, 10)])));
+    assert!(ok(&with_domain("16", f, "null")).domain().is_none());
+}
+
+#[test]
+fn features_must_lie_in_the_closed_domain() {
+    let dom = poly(&[&rect(2, 2, 14, 12), &rect(6, 6, 9, 9)]);
+    let f = |name: &str, g: String| feat(name, &g);
+    // Touching the outline, running along it, around the cut-out: fine.
+    ok(&with_domain(
+        "16",
+        &[
+            f("along", poly(&[&rect(2, 2, 14, 3)])),
+            f("corner", poly(&[&[[12, 12], [14, 10], [14, 12]]])),
+            f("around", poly(&[&rect(5, 5, 10, 10), &rect(6, 6, 9, 9)])),
+        ],
+        &dom,
+    ));
+    // Crossing the outline, and crossing into the cut-out.
+    let e = expect(
+        &with_domain(
+            "16",
+            &[
+                f("pad", poly(&[&rect(4, 3, 5, 4)])),
+                f("over", poly(&[&rect(12, 4, 15, 6)])),
+            ],
+            &dom,
+        ),
+        K::CrossesDomain,
+        &[
+            "feature 1 \"over\"",
+            "domain, polygon 0, ring 0 (outer), edge 1",
+            "passes through its interior",
+        ],
+    );
+    assert_eq!(e.site().map(|s| s.feature), Some(1));
+    assert!(e.other().is_some_and(|s| s.domain));
+    expect(
+        &with_domain("16", &[f("dip", poly(&[&rect(7, 4, 8, 7)]))], &dom),
+        K::CrossesDomain,
+        &["feature 0 \"dip\"", "ring 1 (hole)"],
+    );
+    // Wholly outside, wholly in the cut-out, and a feature holding the cut-out as its interior.
+    expect(
+        &with_domain("16", &[f("off", poly(&[&rect(0, 13, 3, 15)]))], &dom),
+        K::OutsideDomain,
+        &["feature 0 \"off\"", "lies outside the domain"],
+    );
+    expect(
+        &with_domain("16", &[f("in-hole", poly(&[&rect(7, 7, 8, 8)]))], &dom),
+        K::OutsideDomain,
+        &["in-hole"],
+    );
+    expect(
+        &with_domain("16", &[f("cover", poly(&[&rect(6, 6, 9, 9)]))], &dom),
+        K::OutsideDomain,
+        &["cover"],
+    );
+    expect(
+        &with_domain("16", &[f("lid", poly(&[&rect(5, 5, 10, 10)]))], &dom),
+        K::CrossesDomain,
+        &["lid"],
+    );
+    // Diagonals: a copper triangle along the chamfer is fine, one across it is not.
+    let chamfer = poly(&[&[[0, 0], [10, 0], [14, 4], [14, 14], [0, 14]]]);
+    ok(&with_domain(
+        "16",
+        &[f("t", poly(&[&[[8, 0], [10, 0], [12, 2], [10, 2]]]))],
+        &chamfer,
+    ));
+    expect(
+        &with_domain("16", &[f("x", poly(&[&rect(11, 0, 13, 2)]))], &chamfer),
+        K::CrossesDomain,
+        &["\"x\""],
+    );
+}

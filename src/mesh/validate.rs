@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::layout::geom::{steps, Layout};
+use crate::layout::geom::{signed_area2, steps, Layout};
 use crate::mesh::{Mesh, BORDER_TAG};
 
 type P = [i64; 2];
@@ -149,8 +149,26 @@ impl Mesh {
             })
             .try_reduce(|| 0i128, |a, b| Ok(a + b));
         let area2 = area2?;
-        if area2 != 2 * (u as i128) * (u as i128) {
-            return bad(format!("areas sum to {}/2, not U² = {}", area2, u * u));
+        let dom = layout.domain_layout();
+        match &dom {
+            None if area2 != 2 * (u as i128) * (u as i128) => {
+                return bad(format!("areas sum to {}/2, not U² = {}", area2, u * u));
+            }
+            Some(d) => {
+                let want: i128 = d.features()[0]
+                    .polygons
+                    .iter()
+                    .flat_map(|p| p.rings.iter().enumerate())
+                    .map(|(ri, r)| signed_area2(r).abs() * if ri == 0 { 1 } else { -1 })
+                    .sum();
+                if area2 != want {
+                    return bad(format!(
+                        "areas sum to {}/2, not the domain's {}/2",
+                        area2, want
+                    ));
+                }
+            }
+            None => {}
         }
 
         // Edges and their triangles (each triangle lies left of its directed edges).
@@ -165,23 +183,34 @@ impl Mesh {
         let on_border = |a: P, b: P| {
             (a[0] == b[0] && (a[0] == 0 || a[0] == u)) || (a[1] == b[1] && (a[1] == 0 || a[1] == u))
         };
+        // Does triangle `t` run along `a` -> `b` (so that it lies left of it)?
+        let runs = |t: u32, a: u32, b: u32| {
+            let tv = &self.triangles[3 * t as usize..3 * t as usize + 3];
+            (0..3).any(|j| tv[j] == a && tv[(j + 1) % 3] == b)
+        };
         let mut i = 0;
         let mut distinct: Vec<(u32, u32)> = Vec::with_capacity(edges.len() / 2 + 1);
+        // Edges with one triangle: (a, b, t).
+        let mut single: Vec<(u32, u32, u32)> = Vec::new();
         while i < edges.len() {
-            let (a, b, _) = edges[i];
+            let (a, b, t) = edges[i];
             let mut j = i;
             while j < edges.len() && (edges[j].0, edges[j].1) == (a, b) {
                 j += 1;
             }
             match j - i {
-                1 if !on_border(self.point(a), self.point(b)) => {
+                1 => single.push((a, b, t)),
+                // Two triangles on opposite sides: then the triangles tile what their boundary
+                // (the once-used edges) encloses, without overlap.
+                2 if runs(t, a, b) != runs(edges[i + 1].2, a, b) => {}
+                2 => {
                     return bad(format!(
-                        "edge {:?}-{:?} has one triangle but is not on the border of Q",
+                        "triangles {t} and {} lie on the same side of edge {:?}-{:?}",
+                        edges[i + 1].2,
                         self.point(a),
                         self.point(b)
                     ))
                 }
-                1 | 2 => {}
                 k => {
                     return bad(format!(
                         "edge {:?}-{:?} is in {k} triangles",
@@ -247,38 +276,89 @@ impl Mesh {
             .collect();
         let edge_set: std::collections::HashSet<(u32, u32)> = distinct.iter().copied().collect();
         // (min, max) -> (feature, the vertex the interior is left of when walking from it)
-        let mut on_input: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
-        let interior_left = layout.interior_left();
-        for (ring_i, e) in layout.edges().enumerate() {
-            let left = interior_left[ring_i];
-            let (st, n) = steps(e.a, e.b);
-            let mut t = 0;
-            let at = |t: i64| [(e.a[0] + t * st[0]) as u32, (e.a[1] + t * st[1]) as u32];
-            while t < n {
-                let Some(&va) = index.get(&at(t)) else {
-                    return bad(format!("input vertex {:?} is not a mesh vertex", at(t)));
-                };
-                // The next vertex along the edge that is joined to this one.
-                let mut next = None;
-                for k in t + 1..=n {
-                    if let Some(&vb) = index.get(&at(k)) {
-                        if edge_set.contains(&(va.min(vb), va.max(vb))) {
-                            next = Some((k, vb));
+        let chains = |layout: &Layout, what: &str| {
+            let mut on: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+            let interior_left = layout.interior_left();
+            for (ring_i, e) in layout.edges().enumerate() {
+                let left = interior_left[ring_i];
+                let (st, n) = steps(e.a, e.b);
+                let mut t = 0;
+                let at = |t: i64| [(e.a[0] + t * st[0]) as u32, (e.a[1] + t * st[1]) as u32];
+                while t < n {
+                    let Some(&va) = index.get(&at(t)) else {
+                        return bad(format!("{what} vertex {:?} is not a mesh vertex", at(t)));
+                    };
+                    // The next vertex along the edge that is joined to this one.
+                    let mut next = None;
+                    for k in t + 1..=n {
+                        if let Some(&vb) = index.get(&at(k)) {
+                            if edge_set.contains(&(va.min(vb), va.max(vb))) {
+                                next = Some((k, vb));
+                            }
+                            break;
                         }
-                        break;
                     }
+                    let Some((k, vb)) = next else {
+                        return bad(format!(
+                            "{what} edge {:?}-{:?} of feature {} is not a chain of mesh edges",
+                            e.a, e.b, e.feature
+                        ));
+                    };
+                    let from = if left { va } else { vb };
+                    on.insert((va.min(vb), va.max(vb)), (e.feature, from));
+                    t = k;
                 }
-                let Some((k, vb)) = next else {
-                    return bad(format!(
-                        "input edge {:?}-{:?} of feature {} is not a chain of mesh edges",
-                        e.a, e.b, e.feature
-                    ));
-                };
-                let from = if left { va } else { vb };
-                on_input.insert((va.min(vb), va.max(vb)), (e.feature, from));
-                t = k;
             }
-        }
+            Ok(on)
+        };
+        let on_input = chains(layout, "input")?;
+        // The outer boundary of the mesh: the border of Q, or the domain's boundary with the
+        // domain on its left. Exactly its edges have one triangle, on that side.
+        let outer: Vec<(u32, u32)> = match &dom {
+            None => {
+                if let Some(&(a, b, _)) = single
+                    .iter()
+                    .find(|&&(a, b, _)| !on_border(self.point(a), self.point(b)))
+                {
+                    return bad(format!(
+                        "edge {:?}-{:?} has one triangle but is not on the border of Q",
+                        self.point(a),
+                        self.point(b)
+                    ));
+                }
+                single.iter().map(|&(a, b, _)| (a, b)).collect()
+            }
+            Some(d) => {
+                let on_domain = chains(d, "domain")?;
+                let mut outer = Vec::with_capacity(on_domain.len());
+                for &(a, b, t) in &single {
+                    let Some(&(_, from)) = on_domain.get(&(a, b)) else {
+                        return bad(format!(
+                            "edge {:?}-{:?} has one triangle but is not on the domain's boundary",
+                            self.point(a),
+                            self.point(b)
+                        ));
+                    };
+                    let to = if from == a { b } else { a };
+                    if !runs(t, from, to) {
+                        return bad(format!(
+                            "triangle {t} lies outside the domain, beside its edge {:?}-{:?}",
+                            self.point(a),
+                            self.point(b)
+                        ));
+                    }
+                    outer.push((a, b));
+                }
+                if outer.len() != on_domain.len() {
+                    return bad(format!(
+                        "{} of the domain boundary's {} mesh edges have two triangles",
+                        on_domain.len() - outer.len(),
+                        on_domain.len()
+                    ));
+                }
+                outer
+            }
+        };
 
         // Region tags.
         let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
@@ -328,17 +408,25 @@ impl Mesh {
             i += if two { 2 } else { 1 };
         }
 
-        // Boundary edges: exactly the input-boundary and border mesh edges, tagged right.
+        // Boundary edges: exactly the input-boundary and outer mesh edges, tagged right; the
+        // outer ones with the mesh on their left.
         let mut want: Vec<(u32, u32, u32)> = on_input
             .iter()
             .map(|(&(a, b), &(f, _))| (a, b, f + 1))
-            .chain(
-                distinct
-                    .iter()
-                    .filter(|&&(a, b)| on_border(self.point(a), self.point(b)))
-                    .map(|&(a, b)| (a, b, BORDER_TAG)),
-            )
+            .chain(outer.iter().map(|&(a, b)| (a, b, BORDER_TAG)))
             .collect();
+        let tri_of: HashMap<(u32, u32), u32> =
+            single.iter().map(|&(a, b, t)| ((a, b), t)).collect();
+        for (e, &tag) in self.boundary_edges.chunks_exact(2).zip(&self.boundary_tags) {
+            let key = (e[0].min(e[1]), e[0].max(e[1]));
+            if tag == BORDER_TAG && tri_of.get(&key).is_some_and(|&t| !runs(t, e[0], e[1])) {
+                return bad(format!(
+                    "outer boundary edge {:?}-{:?} does not have the mesh on its left",
+                    self.point(e[0]),
+                    self.point(e[1])
+                ));
+            }
+        }
         want.sort_unstable();
         let mut got: Vec<(u32, u32, u32)> = self
             .boundary_edges

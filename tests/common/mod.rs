@@ -544,3 +544,192 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T 
         .expect("thread pool")
         .install(f)
 }
+
+/// A mesh domain on Q = [0, 2^d]² from small parameters: `kind` picks a rectangle (any aspect
+/// ratio, anywhere), a rectangle with chamfered corners, an L shape, a rectangle with a
+/// rectangular or diamond cut-out, two separate rectangles, an octagon, or Q itself.
+pub fn domain_polygons(d: u32, kind: u8, p: [u16; 6]) -> Vec<Polygon> {
+    let u = 1i64 << d;
+    let c = |v: u16, lo: i64, hi: i64| {
+        if hi <= lo {
+            lo
+        } else {
+            lo + v as i64 % (hi - lo + 1)
+        }
+    };
+    let x0 = c(p[0], 0, u - 2);
+    let y0 = c(p[1], 0, u - 2);
+    // Small parameters give large domains (most features fit), large ones anything.
+    let x1 = u - c(p[2], 0, u - x0 - 2);
+    let y1 = u - c(p[3], 0, u - y0 - 2);
+    domain_in(d, kind, p, [x0, y0, x1, y1])
+}
+
+/// [`domain_polygons`] within the box `[x0, y0, x1, y1]` (at least 2 × 2).
+pub fn domain_in(d: u32, kind: u8, p: [u16; 6], [x0, y0, x1, y1]: [i64; 4]) -> Vec<Polygon> {
+    let u = 1i64 << d;
+    let c = |v: u16, lo: i64, hi: i64| {
+        if hi <= lo {
+            lo
+        } else {
+            lo + v as i64 % (hi - lo + 1)
+        }
+    };
+    let (w, h) = (x1 - x0, y1 - y0);
+    match kind % 8 {
+        0 => vec![Polygon::rect(x0, y0, x1, y1)],
+        1 => {
+            let k = c(p[4], 1, (w.min(h) / 2).max(1));
+            let k = if 2 * k >= w.min(h) { 0 } else { k };
+            if k == 0 {
+                return vec![Polygon::rect(x0, y0, x1, y1)];
+            }
+            let m = p[5] % 16; // which corners are cut
+            let mut r = Vec::new();
+            let cut = |i: u16| m & (1 << i) != 0;
+            if cut(0) {
+                r.extend([[x0, y0 + k], [x0 + k, y0]])
+            } else {
+                r.push([x0, y0])
+            }
+            if cut(1) {
+                r.extend([[x1 - k, y0], [x1, y0 + k]])
+            } else {
+                r.push([x1, y0])
+            }
+            if cut(2) {
+                r.extend([[x1, y1 - k], [x1 - k, y1]])
+            } else {
+                r.push([x1, y1])
+            }
+            if cut(3) {
+                r.extend([[x0 + k, y1], [x0, y1 - k]])
+            } else {
+                r.push([x0, y1])
+            }
+            vec![Polygon::new(r, vec![])]
+        }
+        2 => {
+            let mx = c(p[4], x0 + 1, x1 - 1);
+            let my = c(p[5], y0 + 1, y1 - 1);
+            vec![Polygon::new(
+                vec![[x0, y0], [x1, y0], [x1, my], [mx, my], [mx, y1], [x0, y1]],
+                vec![],
+            )]
+        }
+        3 if w >= 4 && h >= 4 => {
+            let hx0 = c(p[4], x0 + 1, x1 - 3);
+            let hy0 = c(p[5], y0 + 1, y1 - 3);
+            let hx1 = c(p[4] / 7, hx0 + 1, x1 - 1);
+            let hy1 = c(p[5] / 7, hy0 + 1, y1 - 1);
+            vec![Polygon::new(
+                vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]],
+                vec![vec![[hx0, hy0], [hx0, hy1], [hx1, hy1], [hx1, hy0]]],
+            )]
+        }
+        4 if w >= 6 && h >= 6 => {
+            let r = c(p[4], 1, (w.min(h) - 2) / 2);
+            let (cx, cy) = (x0 + w / 2, y0 + h / 2);
+            vec![Polygon::new(
+                vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1]],
+                vec![vec![[cx, cy - r], [cx + r, cy], [cx, cy + r], [cx - r, cy]]],
+            )]
+        }
+        5 if w >= 3 => {
+            let mx = c(p[4], x0 + 1, x1 - 2);
+            let gap = c(p[5], 1, x1 - mx - 1);
+            vec![
+                Polygon::rect(x0, y0, mx, y1),
+                Polygon::rect(mx + gap, c(p[5] / 3, y0, y1 - 1), x1, y1),
+            ]
+        }
+        6 if w >= 3 && h >= 3 => {
+            let k = c(p[4], 1, (w.min(h) - 1) / 2);
+            vec![Polygon::new(
+                vec![
+                    [x0 + k, y0],
+                    [x1 - k, y0],
+                    [x1, y0 + k],
+                    [x1, y1 - k],
+                    [x1 - k, y1],
+                    [x0 + k, y1],
+                    [x0, y1 - k],
+                    [x0, y0 + k],
+                ],
+                vec![],
+            )]
+        }
+        7 => vec![Polygon::rect(0, 0, u, u)],
+        _ => vec![Polygon::rect(x0, y0, x1, y1)],
+    }
+}
+
+/// `layout` with the domain `domain`, keeping only the features that lie inside it.
+pub fn with_domain(layout: &Layout, domain: Vec<Polygon>) -> Layout {
+    let d = layout.size_log2();
+    let inside = |f: &Feature| {
+        Layout::new(d, vec![f.clone()])
+            .and_then(|l| l.with_domain(domain.clone()))
+            .map(|l| mortonmesh::validate_layout(&l).is_ok())
+            .unwrap_or(false)
+    };
+    let features: Vec<Feature> = layout
+        .features()
+        .iter()
+        .filter(|f| inside(f))
+        .cloned()
+        .collect();
+    Layout::new(d, features)
+        .and_then(|l| l.with_domain(domain))
+        .expect("arb_domain_layout makes valid layouts")
+}
+
+/// Random valid layouts with a mesh domain (see [`domain_polygons`]): the features of an
+/// [`arb_layout`] on a square of half the side, placed anywhere in Q (side 4 to
+/// 2^`max_size_log2`), inside a domain around them (a margin of 0 to a few units, or more),
+/// keeping the features that lie inside it.
+pub fn arb_domain_layout(
+    max_size_log2: u32,
+    max_components: usize,
+) -> impl Strategy<Value = Layout> {
+    (
+        arb_layout(max_size_log2 - 1, max_components),
+        0u8..8,
+        prop::array::uniform6(param()),
+        prop::array::uniform4(param()),
+    )
+        .prop_filter("Q of side 4 at least", |(l, _, _, _)| l.size_log2() >= 1)
+        .prop_map(|(l, kind, p, m)| {
+            let d = l.size_log2() + 1;
+            let h = 1i64 << l.size_log2();
+            let c = |v: u16, hi: i64| v as i64 % (hi + 1);
+            let (ox, oy) = (c(m[0], h), c(m[1], h));
+            let moved: Vec<Feature> = l
+                .features()
+                .iter()
+                .map(|f| Feature {
+                    polygons: f
+                        .polygons
+                        .iter()
+                        .map(|p| Polygon {
+                            rings: p
+                                .rings
+                                .iter()
+                                .map(|r| r.iter().map(|v| [v[0] + ox, v[1] + oy]).collect())
+                                .collect(),
+                        })
+                        .collect(),
+                    ..f.clone()
+                })
+                .collect();
+            let margin = |v: u16| [0, 0, 1, 2, 5][v as usize % 5];
+            let bx = [
+                (ox - margin(m[2])).max(0),
+                (oy - margin(m[3])).max(0),
+                (ox + h + margin(m[2] / 5)).min(2 * h),
+                (oy + h + margin(m[3] / 5)).min(2 * h),
+            ];
+            let l = Layout::new(d, moved).expect("moved inside Q");
+            with_domain(&l, domain_in(d, kind, p, bx))
+        })
+}
