@@ -274,3 +274,31 @@ fn random_domain_layouts_keep_copper() {
     }
     assert!(with > 120, "{with} of 200 layouts have copper");
 }
+
+#[test]
+fn writers_name_the_substrate_and_draw_only_the_domain() {
+    let dom = vec![Polygon::rect(3, 2, 27, 20)];
+    let l = Layout::new(5, vec![pad("VCC", 1, vec![Polygon::rect(5, 5, 9, 8)])])
+        .unwrap()
+        .with_domain(dom)
+        .unwrap();
+    let m = mesh_both(&l);
+    let names = mortonmesh::physical_names(&m, &l);
+    assert!(
+        names.contains(&(2, 1, "substrate".to_string())),
+        "{names:?}"
+    );
+    assert!(names.contains(&(1, 1, "border".to_string())), "{names:?}");
+    let mut svg = Vec::new();
+    mortonmesh::write_mesh(&m, &l, mortonmesh::Format::Svg, &mut svg).unwrap();
+    let svg = String::from_utf8(svg).unwrap();
+    // The domain's box (24 × 18, margin 1), y flipped: top = 32 - 20 = 12.
+    assert!(svg.contains("viewBox=\"2 11 26 20\""), "{}", &svg[..300]);
+    assert!(svg.contains("<title>domain boundary</title>"));
+    assert!(!svg.contains("<rect x=\"0\" y=\"0\""));
+    let mut msh = Vec::new();
+    mortonmesh::write_mesh(&m, &l, mortonmesh::Format::Msh, &mut msh).unwrap();
+    assert!(String::from_utf8(msh)
+        .unwrap()
+        .contains("2 1 \"substrate\""));
+}

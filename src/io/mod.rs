@@ -137,11 +137,12 @@ impl Format {
 ///
 /// * **Surfaces** — region `r` (a material, 0 = outside every feature) present in the mesh is
 ///   the surface entity with tag `r + 1`, carrying exactly one physical tag, also `r + 1`,
-///   named after the region: `outside` for region 0; the name of the features of material `r`
+///   named after the region: `outside` for region 0 (`substrate` when the layout has a mesh
+///   domain: the board without copper); the name of the features of material `r`
 ///   when they all have the same non-empty name; `material_r` otherwise.
 /// * **Curves** — boundary tag `t` present in the mesh is the curve entity with tag `t + 1`
-///   and physical tag `t + 1`: the border of Q ([`BORDER_TAG`] = 0) is curve 1 named
-///   `border`; the boundary of feature `k` (0-based, tag `k + 1`) is curve `k + 2`, named after
+///   and physical tag `t + 1`: the border of Q ([`BORDER_TAG`] = 0), or of the mesh domain
+///   when the layout has one (the board's edge), is curve 1 named `border`; the boundary of feature `k` (0-based, tag `k + 1`) is curve `k + 2`, named after
 ///   the feature, or `feature_k` when the name is empty.
 /// * Names have `"`, `\` and control characters replaced by `_` and are cut to 200 bytes; a
 ///   name already used in the same dimension gets `_<physical tag>` appended. Physical tags
@@ -167,8 +168,10 @@ impl Format {
 ///
 /// # SVG ([`Format::Svg`])
 ///
-/// Q with y pointing up, `viewBox` in grid units with a margin of `max(1, U/64)`, 1024 × 1024
-/// px. One `<path>` per region (attribute `data-region`, a `<title>` with its name) holding one
+/// Q with y pointing up (with a mesh domain: the domain's bounding box, region 0 drawn as the
+/// board's substrate in light green and the domain's boundary in place of the border of Q),
+/// `viewBox` in grid units with a margin of `max(1, side/64)`, 1024 px wide (1024 × 1024 for
+/// Q). One `<path>` per region (attribute `data-region`, a `<title>` with its name) holding one
 /// `M…L…L…Z` subpath per triangle, filled from a fixed palette (region 0 light grey), thin
 /// edges; then the input boundary edges (tags other than [`BORDER_TAG`]) in one bold path, then
 /// the border of Q. Strokes do not scale with zoom (`vector-effect="non-scaling-stroke"`, widths
@@ -454,7 +457,12 @@ fn region_names(layout: &Layout, regions: &[u32]) -> Vec<String> {
     }
     let names = regions.iter().map(|&r| {
         if r == 0 {
-            return "outside".to_string();
+            let name = if layout.domain().is_some() {
+                "substrate"
+            } else {
+                "outside"
+            };
+            return name.to_string();
         }
         let given = by_material
             .get(&r)

@@ -13,6 +13,9 @@ pub const SVG_MAX_TRIANGLES: usize = 200_000;
 /// Fill of region 0 (outside every feature).
 const OUTSIDE: &str = "#f2f2f2";
 
+/// Fill of region 0 inside a mesh domain (the board's substrate).
+const SUBSTRATE: &str = "#e4ecd4";
+
 /// Fills of regions 1, 2, …, repeating.
 const PALETTE: [&str; 12] = [
     "#8fb8de", "#f4a261", "#90c978", "#e76f7a", "#b49bd6", "#c8a27a", "#f2a7cf", "#a8a8a8",
@@ -25,17 +28,32 @@ const PER_LINE: usize = 8;
 /// Writes the mesh (already checked) as SVG.
 pub(super) fn write<W: Write>(mesh: &Mesh, layout: &Layout, w: &mut W) -> io::Result<()> {
     let u = 1u64 << mesh.size_log2;
-    let margin = (u >> 6).max(1);
-    let side = u + 2 * margin;
     let t = mesh.regions.len();
     let outline = t > SVG_MAX_TRIANGLES;
+    // The picture shows Q, or only the domain's bounding box (y pointing up).
+    let [x0, y0, x1, y1] = match layout.domain() {
+        None => [0, 0, u, u],
+        Some(d) => {
+            let vs = || d.iter().flat_map(|p| &p.rings).flatten();
+            let lo = |c: usize| vs().map(|v| v[c]).min().unwrap_or(0) as u64;
+            let hi = |c: usize| vs().map(|v| v[c]).max().unwrap_or(u as i64) as u64;
+            [lo(0), lo(1), hi(0), hi(1)]
+        }
+    };
+    let (wide, high) = ((x1 - x0).max(1), (y1 - y0).max(1));
+    let margin = (wide.max(high) >> 6).max(1);
+    let (vw, vh) = (wide + 2 * margin, high + 2 * margin);
+    let (top, left) = (u - y1, x0);
+    let height_px = (1024 * vh).div_ceil(vw).max(1);
 
     // The header is written once: plain formatting, no need for the streaming helpers.
     write!(
         w,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"1024\" height=\"1024\" \
-         viewBox=\"-{margin} -{margin} {side} {side}\">\n\
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"1024\" height=\"{height_px}\" \
+         viewBox=\"{} {} {vw} {vh}\">\n\
          <!-- mortonmesh: U = {u}, {t} triangles, {} boundary edges; y points up -->\n",
+        left as i64 - margin as i64,
+        top as i64 - margin as i64,
         mesh.boundary_tags.len()
     )?;
     if outline {
@@ -47,7 +65,9 @@ pub(super) fn write<W: Write>(mesh: &Mesh, layout: &Layout, w: &mut W) -> io::Re
     // Background.
     writeln!(
         w,
-        "<rect x=\"-{margin}\" y=\"-{margin}\" width=\"{side}\" height=\"{side}\" fill=\"#ffffff\"/>"
+        "<rect x=\"{}\" y=\"{}\" width=\"{vw}\" height=\"{vh}\" fill=\"#ffffff\"/>",
+        left as i64 - margin as i64,
+        top as i64 - margin as i64,
     )?;
 
     let y = |v: u32| u - v as u64;
@@ -65,7 +85,9 @@ pub(super) fn write<W: Write>(mesh: &Mesh, layout: &Layout, w: &mut W) -> io::Re
         w.write_all(b"<g stroke=\"#505050\" stroke-width=\"0.3\" stroke-linejoin=\"round\">\n")?;
         for g in 0..groups.len() {
             let (r, items) = groups.group(g);
-            let fill = if r == 0 {
+            let fill = if r == 0 && layout.domain().is_some() {
+                SUBSTRATE
+            } else if r == 0 {
                 OUTSIDE
             } else {
                 PALETTE[(r as usize - 1) % PALETTE.len()]
@@ -97,15 +119,19 @@ pub(super) fn write<W: Write>(mesh: &Mesh, layout: &Layout, w: &mut W) -> io::Re
 
     // Input boundaries, bold, on top.
     if mesh.boundary_tags.iter().any(|&t| t != BORDER_TAG) {
-        boundaries(mesh, w, &point)?;
+        boundaries(mesh, w, &point, false)?;
     }
 
-    // The border of Q.
-    w.write_all(b"<rect x=\"0\" y=\"0\" width=\"")?;
-    put_u64(w, u)?;
-    w.write_all(b"\" height=\"")?;
-    put_u64(w, u)?;
-    w.write_all(b"\" fill=\"none\" stroke=\"#000000\" stroke-width=\"2\" vector-effect=\"non-scaling-stroke\"/>\n")?;
+    // The border of Q, or the domain's boundary.
+    if layout.domain().is_some() {
+        boundaries(mesh, w, &point, true)?;
+    } else {
+        w.write_all(b"<rect x=\"0\" y=\"0\" width=\"")?;
+        put_u64(w, u)?;
+        w.write_all(b"\" height=\"")?;
+        put_u64(w, u)?;
+        w.write_all(b"\" fill=\"none\" stroke=\"#000000\" stroke-width=\"2\" vector-effect=\"non-scaling-stroke\"/>\n")?;
+    }
 
     if outline {
         let size = (u / 64).max(1);
@@ -124,16 +150,21 @@ pub(super) fn write<W: Write>(mesh: &Mesh, layout: &Layout, w: &mut W) -> io::Re
     w.write_all(b"</svg>\n")
 }
 
-/// The input boundary edges (tags other than [`BORDER_TAG`]) in one bold path.
+/// The input boundary edges (tags other than [`BORDER_TAG`]), or with `border` the
+/// [`BORDER_TAG`] ones (the domain's boundary), in one bold path.
 fn boundaries<W: Write>(
     mesh: &Mesh,
     w: &mut W,
     point: &impl Fn(&mut W, u8, u32) -> io::Result<()>,
+    border: bool,
 ) -> io::Result<()> {
-    w.write_all(b"<path fill=\"none\" stroke=\"#000000\" stroke-width=\"1.6\" stroke-linecap=\"round\" vector-effect=\"non-scaling-stroke\" d=\"")?;
+    let width: &[u8] = if border { b"2" } else { b"1.6" };
+    w.write_all(b"<path fill=\"none\" stroke=\"#000000\" stroke-width=\"")?;
+    w.write_all(width)?;
+    w.write_all(b"\" stroke-linecap=\"round\" vector-effect=\"non-scaling-stroke\" d=\"")?;
     let mut j = 0usize;
     for (e, &tag) in mesh.boundary_edges.chunks_exact(2).zip(&mesh.boundary_tags) {
-        if tag == BORDER_TAG {
+        if (tag == BORDER_TAG) != border {
             continue;
         }
         if j > 0 && j % PER_LINE == 0 {
@@ -143,7 +174,14 @@ fn boundaries<W: Write>(
         point(w, b'L', e[1])?;
         j += 1;
     }
-    w.write_all(b"\"><title>input boundaries</title></path>\n")?;
+    let title: &[u8] = if border {
+        b"domain boundary"
+    } else {
+        b"input boundaries"
+    };
+    w.write_all(b"\"><title>")?;
+    w.write_all(title)?;
+    w.write_all(b"</title></path>\n")?;
 
     Ok(())
 }

@@ -64,7 +64,7 @@ impl Ctx<'_> {
     pub(super) fn leaf_domain(&self, i: usize) -> LeafDomain {
         let d = self.dsides[i];
         let f = self.flags[i];
-        let has = |j: u32, side: usize| (self.dsides[j as usize] >> side & 1) as u8;
+        let has = |j: u32, side: usize| self.dsides[j as usize] >> side & 1;
         let mut across = 0u8;
         if f & BORDER[E] == 0 {
             let e = self.east[i];
