@@ -5,7 +5,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::arb_layout;
+use common::{arb_domain_layout, arb_layout};
 use mortonmesh::{
     parse_layout, Balance, InputErrorKind as K, Layout, LayoutBuilder, LinearTree, Mesh, Mesher,
     MesherError, MesherOptions, Point, Rings, Threads,
@@ -77,11 +77,6 @@ fn f(name: &str, polygons: Rings) -> Spec {
 
 /// The same input through both doors: the same layout, or the same error kind and message.
 fn same(size: u64, features: &[Spec], domain: Option<&Rings>) -> Result<Layout, K> {
-    if domain.is_some() && !reader_knows_domains() {
-        return builder(size, features, domain)
-            .build()
-            .map_err(|e| e.kind());
-    }
     let text = geojson(size, features, domain);
     let via_json = parse_layout(&text);
     let via_builder = builder(size, features, domain).build();
@@ -95,14 +90,6 @@ fn same(size: u64, features: &[Spec], domain: Option<&Rings>) -> Result<Layout, 
         _ => panic!("GeoJSON gives {via_json:?}, the builder {via_builder:?}, for {text}"),
     }
     via_builder.map_err(|e| e.kind())
-}
-
-/// Until the GeoJSON reader reads `domain` (the lead's branch), domain cases compare nothing.
-fn reader_knows_domains() -> bool {
-    let t = r#"{"type":"FeatureCollection","size":2,"features":[],"domain":{"type":"Polygon","coordinates":[[[0,0],[2,0],[2,2],[0,0]]]}}"#;
-    parse_layout(t)
-        .map(|l| l.domain().is_some())
-        .unwrap_or(true)
 }
 
 #[test]
@@ -217,6 +204,24 @@ fn builder_errors_equal_the_geojson_readers() {
             K::CoordinateTooLarge,
         ),
         (8, vec![pad.clone()], Some(vec![]), K::CoordinatesMalformed),
+        (
+            8,
+            vec![pad.clone()],
+            Some(vec![vec![vec![[0, 0], [4, 4], [4, 0], [0, 4]]]]),
+            K::SelfIntersection,
+        ),
+        (
+            16,
+            vec![pad.clone()],
+            Some(vec![vec![rect(4, 0, 16, 16)]]),
+            K::CrossesDomain,
+        ),
+        (
+            16,
+            vec![pad.clone()],
+            Some(vec![vec![rect(8, 8, 16, 16)]]),
+            K::OutsideDomain,
+        ),
     ];
     for (size, features, domain, kind) in cases {
         assert_eq!(
@@ -256,35 +261,65 @@ proptest! {
     }
 
     #[test]
+    fn builder_accepts_every_valid_domain_layout(l in arb_domain_layout(6, 10)) {
+        let specs: Vec<Spec> = l.features().iter().map(|f| {
+            (f.name.clone(), Some(f.material), f.polygons.iter().map(|p| p.rings.clone()).collect())
+        }).collect();
+        let domain: Option<Rings> = l.domain().map(|d| d.iter().map(|p| p.rings.clone()).collect());
+        let built = builder(l.size(), &specs, domain.as_ref()).build().unwrap();
+        prop_assert_eq!(&built, &l);
+    }
+
+    #[test]
+    fn locate_agrees_with_brute_force_with_a_domain(l in arb_domain_layout(5, 8), seed in any::<u64>()) {
+        let mesh = Mesh::from_layout(&l).unwrap();
+        check_locate(&mesh, l.size() as i64, seed)?;
+    }
+
+    #[test]
     fn locate_agrees_with_brute_force(l in arb_layout(5, 8), seed in any::<u64>(), drop in 0u32..4) {
         let mut mesh = Mesh::from_layout(&l).unwrap();
         if drop > 0 {
             // Leaves without triangles, as outside a mesh domain.
             mesh = drop_leaves(&mesh, seed, drop);
         }
-        let u = l.size() as i64;
-        let mut rng = seed | 1;
-        let mut next = || { rng ^= rng << 13; rng ^= rng >> 7; rng ^= rng << 17; rng };
-        let mut pts: Vec<[i64; 2]> = Vec::new(); // in quarter units
-        for v in mesh.vertices.iter().take(50) {
-            pts.push([4 * v[0] as i64, 4 * v[1] as i64]);
-        }
-        for t in mesh.triangles.chunks(3).take(30) {
-            let (a, b) = (mesh.vertices[t[0] as usize], mesh.vertices[t[1] as usize]);
-            pts.push([2 * (a[0] + b[0]) as i64, 2 * (a[1] + b[1]) as i64]);
-        }
-        for _ in 0..150 {
-            let r = 4 * u + 9;
-            pts.push([(next() % r as u64) as i64 - 4, (next() % r as u64) as i64 - 4]);
-        }
-        let queries: Vec<[f64; 2]> = pts.iter().map(|p| [p[0] as f64 / 4.0, p[1] as f64 / 4.0]).collect();
-        let many = mesh.locate_many(&queries);
-        for (p, got) in pts.iter().zip(many) {
-            let want = brute(&mesh, *p);
-            prop_assert_eq!(got, want, "point {:?} / 4", p);
-            prop_assert_eq!(mesh.locate(p[0] as f64 / 4.0, p[1] as f64 / 4.0), want);
-        }
+        check_locate(&mesh, l.size() as i64, seed)?;
     }
+}
+
+/// `locate` and `locate_many` against brute force on vertices, edge midpoints and random
+/// quarter-unit points in and around Q.
+fn check_locate(mesh: &Mesh, u: i64, seed: u64) -> Result<(), TestCaseError> {
+    let mut rng = seed | 1;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        rng
+    };
+    let mut pts: Vec<[i64; 2]> = Vec::new(); // in quarter units
+    for v in mesh.vertices.iter().take(50) {
+        pts.push([4 * v[0] as i64, 4 * v[1] as i64]);
+    }
+    for t in mesh.triangles.chunks(3).take(30) {
+        let (a, b) = (mesh.vertices[t[0] as usize], mesh.vertices[t[1] as usize]);
+        pts.push([2 * (a[0] + b[0]) as i64, 2 * (a[1] + b[1]) as i64]);
+    }
+    for _ in 0..150 {
+        let r = (4 * u + 9) as u64;
+        pts.push([(next() % r) as i64 - 4, (next() % r) as i64 - 4]);
+    }
+    let queries: Vec<[f64; 2]> = pts
+        .iter()
+        .map(|p| [p[0] as f64 / 4.0, p[1] as f64 / 4.0])
+        .collect();
+    let many = mesh.locate_many(&queries);
+    for (p, got) in pts.iter().zip(many) {
+        let want = brute(mesh, *p);
+        prop_assert_eq!(got, want, "point {:?} / 4", p);
+        prop_assert_eq!(mesh.locate(p[0] as f64 / 4.0, p[1] as f64 / 4.0), want);
+    }
+    Ok(())
 }
 
 /// The lowest-indexed closed triangle holding the point `p / 4`, exactly.

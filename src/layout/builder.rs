@@ -123,7 +123,7 @@ impl LayoutBuilder {
         let unreachable = |e: crate::Error| InputError::new(K::CoordinatesMalformed, e.to_string());
         let mut layout = Layout::new(d, features).map_err(unreachable)?;
         if let Some(rings) = self.domain {
-            let polygons = polygons(&domain_site(), rings, u)?;
+            let polygons = polygons(&Site::domain(), rings, u)?;
             layout = layout.with_domain(polygons).map_err(unreachable)?;
         }
         validate_layout(&layout)?;
@@ -219,9 +219,4 @@ fn ring(site: &Site, mut ring: Vec<Point>, u: i64) -> Result<Vec<Point>, InputEr
     }
     check_ring_edges(&ring, || site.clone())?;
     Ok(ring)
-}
-
-/// Where domain errors are (until the reader's domain site lands: see the merge).
-fn domain_site() -> Site {
-    Site::feature(0, None)
 }

@@ -9,6 +9,7 @@
 
 mod builder;
 mod check;
+mod domain;
 mod error;
 mod generate;
 mod geojson;

@@ -28,8 +28,15 @@
 //! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
 
 pub(crate) mod boundary;
+mod domain;
+mod emit;
+mod labels;
 mod locate;
 mod validate;
+
+use domain::Count;
+use emit::input_sides;
+pub(crate) use emit::{emit_leaf, seed_labels, LeafDomain, LeafVertices, Sink, BORDER, FINER};
 
 pub use validate::MeshStats;
 
@@ -74,9 +81,6 @@ pub struct Mesh {
     pub leaf_offsets: Vec<u32>,
 }
 
-// Per-leaf flags: finer sides (S, E, N, W) in bits 0..4, sides on the border of Q in bits 4..8.
-pub(crate) const FINER: [u8; 4] = [1, 2, 4, 8];
-pub(crate) const BORDER: [u8; 4] = [16, 32, 64, 128];
 const NONE: u32 = u32::MAX;
 
 /// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
@@ -132,14 +136,51 @@ const OWNED: [Owned; 256] = {
     t
 };
 
+/// Boundary records sorted by cell, merged with the Morton-ordered leaves.
+#[derive(Clone, Copy)]
+struct Records<'a> {
+    cells: &'a [CellInfo],
+    /// A record belongs to the leaf holding its unit cell, not only to a leaf equal to it (the
+    /// domain's boundary runs along the sides of coarse leaves).
+    containing: bool,
+}
+
+impl<'a> Records<'a> {
+    fn cursor(&self, leaf: Key) -> usize {
+        self.cells.partition_point(|c| c.key < leaf)
+    }
+
+    /// The record of `leaf`, advancing the merge cursor `c` (leaves in order).
+    #[inline]
+    fn at(&self, leaf: Key, c: &mut usize) -> Option<&'a CellInfo> {
+        while *c < self.cells.len() && self.cells[*c].key < leaf {
+            *c += 1;
+        }
+        let r = self.cells.get(*c)?;
+        (r.key == leaf || self.containing && leaf.contains(r.key)).then_some(r)
+    }
+
+    /// The record of a unit leaf cut by a diagonal.
+    fn cut_at(&self, leaf: Key) -> Option<&'a CellInfo> {
+        let at = self.cells.binary_search_by_key(&leaf, |c| c.key).ok()?;
+        Some(&self.cells[at]).filter(|c| c.diag != 0)
+    }
+}
+
 /// Everything the passes share.
 struct Ctx<'a> {
     leaves: &'a [Key],
-    cells: &'a [CellInfo],
+    /// The features' boundary records.
+    copper: Records<'a>,
+    /// The mesh domain's, if the layout has one.
+    domain: Option<Records<'a>>,
     /// Leaf holding the cell east of / north of the leaf's SW corner, or NONE at the border.
     east: Vec<u32>,
     north: Vec<u32>,
     flags: Vec<u8>,
+    /// With a domain: per leaf, bits (S, E, N, W) set where the piece touching that side lies
+    /// inside the domain (all four alike unless the domain's boundary cuts the leaf).
+    dsides: Vec<u8>,
 }
 
 const CHUNK: usize = 1 << 12;
@@ -167,24 +208,32 @@ impl Ctx<'_> {
             && (f & FINER[N] == 0 || level(self.east[self.north[i] as usize]) == want)
     }
 
-    /// The boundary record of leaf `i`, advancing the merge cursor `c`.
+    /// The features' boundary record of leaf `i`, advancing the merge cursor `c`.
     #[inline]
-    fn cell(&self, i: usize, c: &mut usize) -> Option<&CellInfo> {
-        let k = self.leaves[i];
-        while *c < self.cells.len() && self.cells[*c].key < k {
-            *c += 1;
-        }
-        self.cells.get(*c).filter(|ci| ci.key == k)
+    fn cell<'c>(&'c self, i: usize, c: &mut usize) -> Option<&'c CellInfo> {
+        self.copper.at(self.leaves[i], c)
     }
 
     fn cell_cursor(&self, first_leaf: usize) -> usize {
-        let k = self.leaves[first_leaf];
-        self.cells.partition_point(|c| c.key < k)
+        self.copper.cursor(self.leaves[first_leaf])
     }
 
     /// (triangles, boundary edges) of leaf `i`.
     #[inline]
     fn counts(&self, i: usize, cell: Option<&CellInfo>) -> (u32, u32) {
+        if self.domain.is_some() {
+            // Which triangles and edges a leaf keeps depends on the domain around it: count
+            // what the emitter writes.
+            let mut count = Count::default();
+            let v = LeafVertices {
+                corners: [0; 4],
+                mids: [0, 1, 2, 3].map(|side| (self.flags[i] & FINER[side] != 0).then_some(0)),
+                centre: self.steiner(i).then_some(0),
+            };
+            let dom = self.leaf_domain(i);
+            emit_leaf(&v, self.flags[i], cell, 0, &|_| 0, Some(&dom), &mut count);
+            return (count.triangles, count.edges);
+        }
         let f = self.flags[i];
         let tris = if self.steiner(i) {
             4 + (f & 15).count_ones()
@@ -197,20 +246,6 @@ impl Ctx<'_> {
         }
         (tris, b)
     }
-}
-
-/// Bits (S, E, N, W) of the boundary unit segments this cell emits: its S and W sides, and its
-/// N / E sides only where no cell lies beyond (so each segment is emitted once).
-#[inline]
-fn input_sides(c: &CellInfo, flags: u8) -> u8 {
-    let mut m = 0;
-    let beyond = |side: usize| flags & BORDER[side] != 0;
-    for (side, emit) in [(S, true), (E, beyond(E)), (N, beyond(N)), (W, true)] {
-        if emit && c.sides[side] != 0 {
-            m |= 1 << side;
-        }
-    }
-    m
 }
 
 /// Exclusive prefix sums of per-chunk totals.
@@ -334,23 +369,41 @@ impl Mesh {
             return Err(Error::InvalidTree("the tree is not edge-balanced".into()));
         }
         let flags: Vec<u8> = flags.into_iter().map(AtomicU8::into_inner).collect();
-        let ctx = Ctx {
+        let dom_layout = layout.domain_layout();
+        let dcells = dom_layout.as_ref().map(boundary_cells);
+        let mut ctx = Ctx {
             leaves,
-            cells: &cells,
+            copper: Records {
+                cells: &cells,
+                containing: false,
+            },
+            domain: dcells.as_deref().map(|cells| Records {
+                cells,
+                containing: true,
+            }),
             east,
             north,
             flags,
+            dsides: Vec::new(),
         };
 
-        // Pass 2: counts per chunk.
+        // Labels along Morton order: [piece touching E side, piece touching N side]. With a
+        // domain, which pieces of each leaf lie inside it, from the domain's own labels.
+        let labels = ctx.labels(ctx.copper);
+        if let Some(recs) = ctx.domain {
+            let inside = ctx.labels(recs);
+            ctx.dsides = ctx.domain_sides(recs, &inside);
+        }
+
+        // Counts per chunk: owned vertices, triangles, boundary edges, leaves with triangles.
         let mut vbase = vec![0u32; n];
-        let totals: Vec<[u32; 3]> = vbase
+        let totals: Vec<[u32; 4]> = vbase
             .par_chunks_mut(CHUNK)
             .enumerate()
             .map(|(ci, vb)| {
                 let first = ci * CHUNK;
                 let mut c = ctx.cell_cursor(first);
-                let mut t = [0u32; 3];
+                let mut t = [0u32; 4];
                 for (j, slot) in vb.iter_mut().enumerate() {
                     let i = first + j;
                     let cell = ctx.cell(i, &mut c);
@@ -358,13 +411,14 @@ impl Mesh {
                     {
                         // Neither happens for a balanced tree of the layout: a cut cell is a
                         // unit square, and a finer side has exactly two leaves.
-                        return [u32::MAX; 3];
+                        return [u32::MAX; 4];
                     }
                     *slot = t[0];
                     t[0] += ctx.owned(i).count;
                     let (tr, b) = ctx.counts(i, cell);
                     t[1] += tr;
                     t[2] += b;
+                    t[3] += (tr > 0) as u32;
                 }
                 t
             })
@@ -378,6 +432,7 @@ impl Mesh {
         let (voff, nv) = offsets(&col(0));
         let (toff, nt) = offsets(&col(1));
         let nb = offsets(&col(2)).1;
+        let nl = offsets(&col(3)).1;
         if nv >= u32::MAX as usize {
             return Err(Error::InvalidTree(
                 "too many vertices for u32 indices".into(),
@@ -388,10 +443,7 @@ impl Mesh {
             .zip(voff.par_iter())
             .for_each(|(vb, &o)| vb.iter_mut().for_each(|v| *v += o as u32));
 
-        // Pass 3: labels along Morton order: [piece touching E side, piece touching N side].
-        let labels = ctx.labels();
-
-        // Pass 4: fill.
+        // Fill.
         let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
         let material = |lab: u32| {
             if lab == 0 {
@@ -407,9 +459,9 @@ impl Mesh {
             regions: vec![0; nt],
             boundary_edges: vec![0; 2 * nb],
             boundary_tags: vec![0; nb],
-            leaf_offsets: vec![0; n + 1],
+            leaf_offsets: vec![0; nl + 1],
         };
-        mesh.leaf_offsets[n] = nt as u32;
+        mesh.leaf_offsets[nl] = nt as u32;
         let lens = |t: usize, scale: usize| -> Vec<usize> {
             totals.iter().map(|x| x[t] as usize * scale).collect()
         };
@@ -418,10 +470,7 @@ impl Mesh {
         let rs = split_slices(&mut mesh.regions, &lens(1, 1));
         let bs = split_slices(&mut mesh.boundary_edges, &lens(2, 2));
         let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
-        let leaf_lens: Vec<usize> = (0..totals.len())
-            .map(|ci| CHUNK.min(n - ci * CHUNK))
-            .collect();
-        let ls = split_slices(&mut mesh.leaf_offsets[..n], &leaf_lens);
+        let ls = split_slices(&mut mesh.leaf_offsets[..nl], &lens(3, 1));
         let shift = MAX_LEVEL - layout.size_log2();
         vs.into_par_iter()
             .zip(ts)
@@ -443,12 +492,20 @@ impl Mesh {
                 };
                 let first = ci * CHUNK;
                 let mut c = ctx.cell_cursor(first);
-                for (i, l) in (first..).zip(ls.iter_mut()) {
-                    *l = (toff[ci] + out.nt) as u32;
+                let mut leaf = 0;
+                for i in first..(first + CHUNK).min(n) {
                     let cell = ctx.cell(i, &mut c);
+                    let before = out.nt;
                     ctx.fill_leaf(i, cell, &vbase, &labels, &material, shift, &mut out);
+                    if out.nt > before {
+                        ls[leaf] = (toff[ci] + before) as u32;
+                        leaf += 1;
+                    }
                 }
             });
+        if ctx.domain.is_some() {
+            mesh.drop_unused_vertices();
+        }
         Ok(mesh)
     }
 }
@@ -501,106 +558,6 @@ impl Sink for Mesh {
 }
 
 impl Ctx<'_> {
-    /// Region labels (feature + 1, or 0) per leaf. A boundary cell is labelled from its record;
-    /// any other leaf takes the label its pusher pushes: the earlier leaf whose east or north
-    /// link reaches it. (For a cut cell the stored label is its E piece's; its triangles take
-    /// theirs from the record.)
-    ///
-    /// In parallel over chunks of the Morton order: within a chunk labels are pushed along the
-    /// links in order; a leaf whose pusher lies in an earlier chunk finds that pusher (the leaf
-    /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
-    /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
-    fn labels(&self) -> Vec<u32> {
-        const PLACEHOLDER: u32 = 1 << 31;
-        let n = self.leaves.len();
-        let mut lab = vec![0u32; n];
-        let tables: Vec<Vec<(u32, usize)>> = lab
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map(|(ci, labs)| {
-                let first = ci * CHUNK;
-                let end = first + labs.len();
-                let mut done = bitvec::bitvec![0; labs.len()];
-                let mut table: Vec<(u32, usize)> = Vec::new();
-                let mut c = self.cell_cursor(first);
-                for j in 0..labs.len() {
-                    let i = first + j;
-                    // The pieces touching the E and the N side.
-                    let [le, ln] = match self.cell(i, &mut c).and_then(seed_labels) {
-                        Some(seed) => seed,
-                        None if done[j] => [labs[j]; 2],
-                        None => match self.pusher(i) {
-                            Some(p) => {
-                                table.push(p);
-                                [PLACEHOLDER | (table.len() as u32 - 1); 2]
-                            }
-                            None => [0, 0], // the leaf at the origin: outside
-                        },
-                    };
-                    labs[j] = le;
-                    for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
-                        let t = t as usize;
-                        if t < end && !done[t - first] {
-                            labs[t - first] = l;
-                            done.set(t - first, true);
-                        }
-                    }
-                }
-                table
-            })
-            .collect();
-        // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
-        let mut resolved: Vec<Vec<u32>> = Vec::with_capacity(tables.len());
-        for table in &tables {
-            let r = table
-                .iter()
-                .map(|&(m, piece)| {
-                    let v = match self.cut_piece(m as usize, piece) {
-                        Some(v) => v,
-                        None => lab[m as usize],
-                    };
-                    if v & PLACEHOLDER != 0 {
-                        resolved[m as usize / CHUNK][(v & !PLACEHOLDER) as usize]
-                    } else {
-                        v
-                    }
-                })
-                .collect();
-            resolved.push(r);
-        }
-        lab.par_chunks_mut(CHUNK)
-            .zip(resolved.par_iter())
-            .for_each(|(labs, r)| {
-                for l in labs.iter_mut().filter(|l| **l & PLACEHOLDER != 0) {
-                    *l = r[(*l & !PLACEHOLDER) as usize];
-                }
-            });
-        lab
-    }
-
-    /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E
-    /// piece, 1: its N piece): the leaf west of `i`'s SW cell if its east link is `i`, else the
-    /// leaf south of it (one of the two always is; see `docs/ALGORITHM.md`). `None` at the origin.
-    fn pusher(&self, i: usize) -> Option<(u32, usize)> {
-        let k = self.leaves[i];
-        let first = k.first_cell();
-        let w = first.neighbour(Dir::W).map(|c| gallop(self.leaves, i, c));
-        if let Some(m) = w.filter(|&m| self.east[m] as usize == i) {
-            return Some((m as u32, 0));
-        }
-        let s = first.neighbour(Dir::S).map(|c| gallop(self.leaves, i, c));
-        s.filter(|&m| self.north[m] as usize == i)
-            .map(|m| (m as u32, 1))
-    }
-
-    /// The label of piece `piece` (0: E, 1: N) of leaf `m` if it is a cut cell.
-    fn cut_piece(&self, m: usize, piece: usize) -> Option<u32> {
-        let k = self.leaves[m];
-        let at = self.cells.binary_search_by_key(&k, |c| c.key).ok()?;
-        let c = &self.cells[at];
-        c.cut().and(seed_labels(c)).map(|l| l[piece])
-    }
-
     /// The index of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
     /// cell north-east of `v`: `v` is its SW corner, or the midpoint of its S or W side.
     #[inline]
@@ -716,101 +673,7 @@ impl Ctx<'_> {
             ],
             centre: steiner.then(|| base + own.centre),
         };
-        emit_leaf(&vertices, f, cell, labels[i], material, out);
+        let dom = self.domain.is_some().then(|| self.leaf_domain(i));
+        emit_leaf(&vertices, f, cell, labels[i], material, dom.as_ref(), out);
     }
-}
-
-/// Where [`emit_leaf`] writes: triangles with their region, boundary edges with their tag.
-pub(crate) trait Sink {
-    fn tri(&mut self, a: u32, b: u32, c: u32, region: u32);
-    fn edge(&mut self, a: u32, b: u32, tag: u32);
-}
-
-/// The mesh vertices of one leaf, by index: corners SW, SE, NE, NW; the midpoints of its finer
-/// sides S, E, N, W; its Steiner centre.
-pub(crate) struct LeafVertices {
-    pub corners: [u32; 4],
-    pub mids: [Option<u32>; 4],
-    pub centre: Option<u32>,
-}
-
-/// The book's three cases for one leaf, then its boundary edges (the input segments this cell
-/// emits, then its sides on the border of Q), in the order both pipelines write them. `flags`
-/// is the leaf's flag byte; `label` its region (feature + 1, or 0) unless it is a cut cell.
-pub(crate) fn emit_leaf(
-    v: &LeafVertices,
-    flags: u8,
-    cell: Option<&CellInfo>,
-    label: u32,
-    material: &impl Fn(u32) -> u32,
-    out: &mut impl Sink,
-) {
-    let [sw, se, ne, nw] = v.corners;
-    if let Some((slash, feat, upper_inside)) = cell.and_then(CellInfo::cut) {
-        let inner = material(feat + 1);
-        let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
-        if slash {
-            out.tri(sw, se, ne, lower);
-            out.tri(sw, ne, nw, upper);
-            out.edge(sw, ne, feat + 1);
-        } else {
-            out.tri(sw, se, nw, lower);
-            out.tri(se, ne, nw, upper);
-            out.edge(se, nw, feat + 1);
-        }
-    } else if let Some(c) = v.centre {
-        // The boundary vertices counter-clockwise from SW, each corner followed by the
-        // midpoint of the side after it, if that side is finer.
-        let r = material(label);
-        let mut ring = [0u32; 8];
-        let mut m = 0;
-        for (corner, mid) in v.corners.iter().zip(&v.mids) {
-            for x in std::iter::once(corner).chain(mid) {
-                ring[m] = *x;
-                m += 1;
-            }
-        }
-        for t in 0..m {
-            out.tri(c, ring[t], ring[(t + 1) % m], r);
-        }
-    } else {
-        let r = material(label);
-        out.tri(sw, se, ne, r);
-        out.tri(sw, ne, nw, r);
-    }
-    let sides = [(sw, se), (se, ne), (ne, nw), (nw, sw)];
-    if let Some(ci) = cell {
-        let m = input_sides(ci, flags);
-        for side in [S, E, N, W] {
-            if m & (1 << side) != 0 {
-                let (a, b) = sides[side];
-                out.edge(a, b, ci.sides[side] >> 1);
-            }
-        }
-    }
-    for side in [S, E, N, W] {
-        if flags & BORDER[side] != 0 {
-            let (a, b) = sides[side];
-            out.edge(a, b, BORDER_TAG);
-        }
-    }
-}
-
-/// Seed labels of a boundary cell: [E piece, N piece], if the record decides them.
-pub(crate) fn seed_labels(c: &CellInfo) -> Option<[u32; 2]> {
-    if let Some((slash, feat, upper_inside)) = c.cut() {
-        let inner = feat + 1;
-        let (upper, lower) = if upper_inside { (inner, 0) } else { (0, inner) };
-        // A slash cell's E side is on its lower triangle, its N side on the upper one; both
-        // sides of a backslash cell are on the upper (NE) triangle.
-        return Some(if slash {
-            [lower, upper]
-        } else {
-            [upper, upper]
-        });
-    }
-    c.sides.iter().find(|&&v| v != 0).map(|&v| {
-        let l = if v & 1 != 0 { v >> 1 } else { 0 };
-        [l, l]
-    })
 }
