@@ -217,10 +217,13 @@ impl PyMesh {
         }
         let mesh = &self.mesh;
         let one = |p: &[f64]| mesh.locate(p[0], p[1]).map_or(-1, i64::from);
+        let contiguous = points.is_c_contiguous();
         let found: Vec<i64> = match points.as_slice() {
-            Ok(xy) => py.detach(|| xy.par_chunks_exact(2).with_min_len(1024).map(one).collect()),
-            Err(_) => {
-                // Not contiguous: gather the rows first.
+            Ok(xy) if contiguous => {
+                py.detach(|| xy.par_chunks_exact(2).with_min_len(1024).map(one).collect())
+            }
+            _ => {
+                // Not C-contiguous: gather the rows first (logical order).
                 let xy: Vec<f64> = points.as_array().iter().copied().collect();
                 py.detach(|| xy.par_chunks_exact(2).with_min_len(1024).map(one).collect())
             }
