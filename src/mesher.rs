@@ -10,7 +10,7 @@ use rayon::ThreadPool;
 use crate::error::Error;
 use crate::io::Format;
 use crate::layout::geom::Layout;
-use crate::layout::{parse_layout, read_layout, InputError};
+use crate::layout::{parse_layout, InputError, InputErrorKind};
 use crate::mesh::Mesh;
 use crate::tree::{Balance, LinearTree};
 
@@ -42,7 +42,7 @@ pub struct MesherOptions {
 }
 
 /// What can go wrong between an input and its mesh: a bad input (the same errors, kinds and
-/// messages as [`parse_layout`] / [`read_layout`]), a layout too large to mesh, a thread pool
+/// messages as [`parse_layout`] / [`crate::read_layout`]), a layout too large to mesh, a thread pool
 /// that cannot be started, or an engine error (see [`Error`]).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -155,7 +155,7 @@ impl Mesher {
     }
 
     /// Builds the layout's quadtree, balances it and triangulates it. The layout should be
-    /// valid ([`crate::LayoutBuilder::build`], [`parse_layout`] and [`read_layout`] make only
+    /// valid ([`crate::LayoutBuilder::build`], [`parse_layout`] and [`crate::read_layout`] make only
     /// valid ones); there is no size limit here, see [`Mesher::check_size`].
     pub fn mesh(&mut self, layout: &Layout) -> Result<Mesh, Error> {
         let balance = self.balance;
@@ -201,9 +201,17 @@ impl Mesher {
         Ok((layout, mesh))
     }
 
-    /// [`read_layout`] (errors name the file) and [`Mesher::mesh_checked`].
+    /// Reads a GeoJSON layout file and meshes it as [`Mesher::mesh_geojson`]. Errors name the
+    /// file as the command line prints them (`FILE: message`); a file that cannot be read, or
+    /// is not UTF-8, is an [`InputErrorKind::Io`](crate::InputErrorKind::Io) error with the
+    /// command line's `cannot read: ...` message.
     pub fn mesh_file(&mut self, path: &Path) -> Result<(Layout, Mesh), MesherError> {
-        let layout = self.run(|| read_layout(path))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            InputError::new(InputErrorKind::Io, format!("cannot read: {e}")).with_file(path)
+        })?;
+        let layout = self
+            .run(|| parse_layout(&text))
+            .map_err(|e| e.with_file(path))?;
         let mesh = self.mesh_checked(&layout)?;
         Ok((layout, mesh))
     }
