@@ -2,6 +2,7 @@
 //! balance and mesh, on a thread pool of the caller's choice. The C ABI and the Python package
 //! are thin wrappers around [`Mesher`].
 
+use std::io::Read;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -50,15 +51,19 @@ pub enum MesherError {
     /// The input is not a valid layout.
     #[error(transparent)]
     Input(#[from] InputError),
-    /// The layout's boundaries are longer than [`MAX_PERIMETER`] (the command line's message).
+    /// The layout's boundaries are longer than [`MAX_PERIMETER`] (the command line's message,
+    /// after the file name when the layout came from a file).
     #[error(
-        "the layout's boundaries are {perimeter} grid units long: its quadtree would have about \
-         {} leaves, more than this program meshes ({MAX_PERIMETER} units at most); use a \
-         coarser grid", 6 * .perimeter
+        "{}the layout's boundaries are {perimeter} grid units long: its quadtree would have \
+         about {} leaves, more than this program meshes ({MAX_PERIMETER} units at most); use a \
+         coarser grid", .file.as_ref().map_or(String::new(), |f| format!("{}: ", f.display())),
+         6 * .perimeter
     )]
     TooLarge {
         /// [`Layout::perimeter_steps`].
         perimeter: u64,
+        /// The input file, if the layout came from one ([`Mesher::mesh_file`]).
+        file: Option<std::path::PathBuf>,
     },
     /// The thread pool could not be started.
     #[error("cannot start {threads} threads: {message}")]
@@ -73,10 +78,13 @@ pub enum MesherError {
     Mesh(#[from] Error),
 }
 
-/// Buffers kept from one call to the next. Empty today: the passes allocate their own; as they
-/// learn to reuse buffers, those buffers move here, without a change to [`Mesher`]'s API.
+/// Buffers kept from one call to the next: the text of the last input file (so a batch of
+/// files reads into one allocation). The passes of the engine allocate their own today; as
+/// they learn to reuse buffers, those buffers move here, without a change to [`Mesher`]'s API.
 #[derive(Debug, Default)]
-struct Scratch {}
+struct Scratch {
+    text: String,
+}
 
 /// Meshes layouts one after another with fixed options, on a fixed thread pool.
 ///
@@ -96,7 +104,6 @@ struct Scratch {}
 pub struct Mesher {
     balance: Balance,
     pool: Option<Arc<ThreadPool>>,
-    #[allow(dead_code)] // reserved: see Scratch
     scratch: Scratch,
 }
 
@@ -170,7 +177,10 @@ impl Mesher {
     pub fn check_size(layout: &Layout) -> Result<(), MesherError> {
         let perimeter = layout.perimeter_steps();
         if perimeter > MAX_PERIMETER {
-            return Err(MesherError::TooLarge { perimeter });
+            return Err(MesherError::TooLarge {
+                perimeter,
+                file: None,
+            });
         }
         Ok(())
     }
@@ -201,18 +211,42 @@ impl Mesher {
         Ok((layout, mesh))
     }
 
-    /// Reads a GeoJSON layout file and meshes it as [`Mesher::mesh_geojson`]. Errors name the
-    /// file as the command line prints them (`FILE: message`); a file that cannot be read, or
-    /// is not UTF-8, is an [`InputErrorKind::Io`](crate::InputErrorKind::Io) error with the
-    /// command line's `cannot read: ...` message.
+    /// Reads and validates a GeoJSON layout file as the command line does: errors name the
+    /// file (`FILE: message`); a file that cannot be read, or is not UTF-8, is an
+    /// [`InputErrorKind::Io`](crate::InputErrorKind::Io) error with the command line's
+    /// `cannot read: ...` message.
+    pub fn read_file(&mut self, path: &Path) -> Result<Layout, MesherError> {
+        let text = &mut self.scratch.text;
+        text.clear();
+        let read = std::fs::File::open(path).and_then(|mut f| f.read_to_string(text));
+        if let Err(e) = read {
+            // read_to_string's own message for bad UTF-8, as std::fs::read_to_string gives it.
+            return Err(
+                InputError::new(InputErrorKind::Io, format!("cannot read: {e}"))
+                    .with_file(path)
+                    .into(),
+            );
+        }
+        let text = &self.scratch.text;
+        let pool = &self.pool;
+        let parse = || parse_layout(text);
+        let layout = match pool {
+            Some(p) => p.install(parse),
+            None => parse(),
+        };
+        Ok(layout.map_err(|e| e.with_file(path))?)
+    }
+
+    /// [`Mesher::read_file`], then [`Mesher::mesh_checked`] (a layout too large names the file).
     pub fn mesh_file(&mut self, path: &Path) -> Result<(Layout, Mesh), MesherError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            InputError::new(InputErrorKind::Io, format!("cannot read: {e}")).with_file(path)
+        let layout = self.read_file(path)?;
+        let mesh = self.mesh_checked(&layout).map_err(|e| match e {
+            MesherError::TooLarge { perimeter, .. } => MesherError::TooLarge {
+                perimeter,
+                file: Some(path.to_path_buf()),
+            },
+            e => e,
         })?;
-        let layout = self
-            .run(|| parse_layout(&text))
-            .map_err(|e| e.with_file(path))?;
-        let mesh = self.mesh_checked(&layout)?;
         Ok((layout, mesh))
     }
 

@@ -459,8 +459,30 @@ fn mesher_errors() {
     assert!(matches!(
         e,
         MesherError::TooLarge {
-            perimeter: 134_217_728
+            perimeter: 134_217_728,
+            file: None
         }
     ));
     assert!(e.to_string().contains("use a coarser grid"));
+
+    // From files, the messages are the command line's, file name first.
+    let dir = std::env::temp_dir().join(format!("mm-embed-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let big = dir.join("huge.geojson");
+    std::fs::write(&big, r#"{"type":"FeatureCollection","size":67108864,"features":[{"type":"Feature",
+      "geometry":{"type":"Polygon","coordinates":[[[0,0],[33554432,0],[33554432,33554432],[0,33554432],[0,0]]]}}]}"#).unwrap();
+    for path in [big.clone(), dir.join("missing.geojson"), path.clone()] {
+        let cli = std::process::Command::new(env!("CARGO_BIN_EXE_mortonmesh"))
+            .arg("mesh")
+            .arg(&path)
+            .arg("-o")
+            .arg(dir.join("never.msh"))
+            .output()
+            .unwrap();
+        let line = String::from_utf8_lossy(&cli.stderr).trim_end().to_string();
+        let e = mesher.mesh_file(&path).unwrap_err();
+        assert_eq!(e.to_string(), line);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
 }

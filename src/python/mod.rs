@@ -355,7 +355,7 @@ fn tree<'py>(py: Python<'py>, path: PathBuf, balance: &str) -> PyResult<Bound<'p
     let balanced = balance != "none";
     let mut m = mesher(py, if balanced { balance } else { "edge" }, None)?;
     let r: Result<Vec<u32>, MesherError> = py.detach(|| {
-        let layout = crate::read_layout(&path)?;
+        let layout = m.read_file(&path)?;
         let t = m.tree(&layout, balanced);
         let shift = crate::MAX_LEVEL - layout.size_log2();
         Ok(t.leaves()
