@@ -68,6 +68,7 @@ pub use layout::{
     Feature, InputError, InputErrorKind, Layout, LayoutBuilder, Point, Polygon, Rings, Site,
     MAX_COMPONENTS,
 };
+pub use mesh::locate::Locator;
 pub use mesh::MeshStats;
 pub use mesh::{Mesh, BORDER_TAG};
 pub use mesher::{output_format, Mesher, MesherError, MesherOptions, Threads, MAX_PERIMETER};

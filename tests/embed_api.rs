@@ -314,10 +314,13 @@ fn check_locate(mesh: &Mesh, u: i64, seed: u64) -> Result<(), TestCaseError> {
         .map(|p| [p[0] as f64 / 4.0, p[1] as f64 / 4.0])
         .collect();
     let many = mesh.locate_many(&queries);
+    let locator = mesh.locator();
     for (p, got) in pts.iter().zip(many) {
         let want = brute(mesh, *p);
+        let (x, y) = (p[0] as f64 / 4.0, p[1] as f64 / 4.0);
         prop_assert_eq!(got, want, "point {:?} / 4", p);
-        prop_assert_eq!(mesh.locate(p[0] as f64 / 4.0, p[1] as f64 / 4.0), want);
+        prop_assert_eq!(mesh.locate(x, y), want);
+        prop_assert_eq!(locator.locate(x, y), want);
     }
     Ok(())
 }

@@ -34,28 +34,31 @@ impl Mesh {
     /// # Ok::<(), mortonmesh::Error>(())
     /// ```
     pub fn locate(&self, x: f64, y: f64) -> Option<u32> {
-        let u = (1u64 << self.size_log2.min(32)) as f64;
-        // Written so that NaN fails.
-        if !((0.0..=u).contains(&x) && (0.0..=u).contains(&y)) {
-            return None;
-        }
-        let last = (u as u64).saturating_sub(1);
-        let mut best: Option<u32> = None;
-        for cx in cells(x, last) {
-            for cy in cells(y, last) {
-                let code = dilate(cx) | (dilate(cy) << 1);
-                let p = self.leaf_search(code);
-                for j in [p.checked_sub(1), Some(p)].into_iter().flatten() {
-                    if let Some(t) = self.locate_in_leaf(j, x, y) {
-                        best = Some(best.map_or(t, |b| b.min(t)));
-                    }
-                }
-            }
-        }
-        best
+        self.locate_by(x, y, |j| self.leaf_code(j))
     }
 
-    /// [`Mesh::locate`] for each point, in parallel (on the current rayon pool).
+    /// A point locator over this mesh that keeps the leaves' search keys in one array (8 bytes
+    /// per leaf, made in one parallel pass), so that each query's binary search reads a compact
+    /// array instead of triangles and vertices: worth it for many queries.
+    ///
+    /// ```
+    /// use mortonmesh::{Layout, Mesh};
+    /// let mesh = Mesh::from_layout(&Layout::empty(3)?)?;
+    /// let locator = mesh.locator();
+    /// assert_eq!(locator.locate(2.5, 1.5), mesh.locate(2.5, 1.5));
+    /// # Ok::<(), mortonmesh::Error>(())
+    /// ```
+    pub fn locator(&self) -> Locator<'_> {
+        let codes = (0..self.leaf_count())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|j| self.leaf_code(j))
+            .collect();
+        Locator { mesh: self, codes }
+    }
+
+    /// [`Mesh::locate`] for each point, in parallel (on the current rayon pool), through a
+    /// [`Mesh::locator`] when there are enough points to pay for it.
     ///
     /// ```
     /// use mortonmesh::{Layout, Mesh};
@@ -66,11 +69,44 @@ impl Mesh {
     /// # Ok::<(), mortonmesh::Error>(())
     /// ```
     pub fn locate_many(&self, points: &[[f64; 2]]) -> Vec<Option<u32>> {
-        points
-            .par_iter()
-            .with_min_len(1024)
-            .map(|p| self.locate(p[0], p[1]))
-            .collect()
+        let one = |f: &(dyn Fn(f64, f64) -> Option<u32> + Sync)| -> Vec<Option<u32>> {
+            points
+                .par_iter()
+                .with_min_len(1024)
+                .map(|p| f(p[0], p[1]))
+                .collect()
+        };
+        // The keys cost one pass over the leaves; a query without them about 20 scattered
+        // reads of triangles and vertices.
+        if points.len() >= 64 && points.len() * 64 >= self.leaf_count() {
+            let l = self.locator();
+            one(&|x, y| l.locate(x, y))
+        } else {
+            one(&|x, y| self.locate(x, y))
+        }
+    }
+
+    /// [`Mesh::locate`] with the leaf search keys given by `code`.
+    fn locate_by(&self, x: f64, y: f64, code: impl Fn(usize) -> u64) -> Option<u32> {
+        let u = (1u64 << self.size_log2.min(32)) as f64;
+        // Written so that NaN fails.
+        if !((0.0..=u).contains(&x) && (0.0..=u).contains(&y)) {
+            return None;
+        }
+        let last = (u as u64).saturating_sub(1);
+        let mut best: Option<u32> = None;
+        for cx in cells(x, last) {
+            for cy in cells(y, last) {
+                let cell = dilate(cx) | (dilate(cy) << 1);
+                let p = partition(self.leaf_count(), |j| code(j) <= cell);
+                for j in [p.checked_sub(1), Some(p)].into_iter().flatten() {
+                    if let Some(t) = self.locate_in_leaf(j, x, y) {
+                        best = Some(best.map_or(t, |b| b.min(t)));
+                    }
+                }
+            }
+        }
+        best
     }
 
     /// Number of leaves with triangles.
@@ -95,20 +131,6 @@ impl Mesh {
         centroid().unwrap_or(u64::MAX)
     }
 
-    /// The number of leaves whose code is at most `code`.
-    fn leaf_search(&self, code: u64) -> usize {
-        let (mut lo, mut hi) = (0, self.leaf_count());
-        while lo < hi {
-            let mid = lo + (hi - lo) / 2;
-            if self.leaf_code(mid) <= code {
-                lo = mid + 1;
-            } else {
-                hi = mid;
-            }
-        }
-        lo
-    }
-
     /// The lowest-indexed triangle of leaf `j` holding the point.
     fn locate_in_leaf(&self, j: usize, x: f64, y: f64) -> Option<u32> {
         let start = *self.leaf_offsets.get(j)?;
@@ -129,6 +151,36 @@ impl Mesh {
             .iter()
             .all(|&(p, q)| left_or_on(p, q, x, y))
     }
+}
+
+/// A [`Mesh::locate`] with the leaves' search keys precomputed ([`Mesh::locator`]): the same
+/// answers, faster for many queries.
+#[derive(Clone, Debug)]
+pub struct Locator<'a> {
+    mesh: &'a Mesh,
+    codes: Vec<u64>,
+}
+
+impl Locator<'_> {
+    /// Exactly [`Mesh::locate`].
+    pub fn locate(&self, x: f64, y: f64) -> Option<u32> {
+        self.mesh
+            .locate_by(x, y, |j| self.codes.get(j).copied().unwrap_or(u64::MAX))
+    }
+}
+
+/// The number of indices `j < n` for which `below(j)` holds (it holds for a prefix).
+fn partition(n: usize, below: impl Fn(usize) -> bool) -> usize {
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if below(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 /// The unit cells (along one axis) whose closed extent holds coordinate `v` of `0..=last + 1`:

@@ -31,7 +31,7 @@ pub(crate) mod boundary;
 mod domain;
 mod emit;
 mod labels;
-mod locate;
+pub(crate) mod locate;
 mod validate;
 
 use domain::Count;

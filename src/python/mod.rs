@@ -14,7 +14,6 @@ use numpy::{
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
-use rayon::prelude::*;
 
 use crate::{
     board, output_format, physical_names, write_geojson, write_mesh_file, Balance, Error,
@@ -215,19 +214,25 @@ impl PyMesh {
                 shape[0], shape[1]
             )));
         }
-        let mesh = &self.mesh;
-        let one = |p: &[f64]| mesh.locate(p[0], p[1]).map_or(-1, i64::from);
-        let contiguous = points.is_c_contiguous();
-        let found: Vec<i64> = match points.as_slice() {
-            Ok(xy) if contiguous => {
-                py.detach(|| xy.par_chunks_exact(2).with_min_len(1024).map(one).collect())
+        // One copy of the points into pairs (16 bytes each), then the Rust batch call.
+        let xy: Vec<[f64; 2]> = match points.as_slice() {
+            Ok(flat) if points.is_c_contiguous() => {
+                flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
             }
-            _ => {
-                // Not C-contiguous: gather the rows first (logical order).
-                let xy: Vec<f64> = points.as_array().iter().copied().collect();
-                py.detach(|| xy.par_chunks_exact(2).with_min_len(1024).map(one).collect())
-            }
+            _ => points
+                .as_array()
+                .rows()
+                .into_iter()
+                .map(|r| [r[0], r[1]])
+                .collect(),
         };
+        let mesh = &self.mesh;
+        let found: Vec<i64> = py.detach(|| {
+            mesh.locate_many(&xy)
+                .into_iter()
+                .map(|t| t.map_or(-1, i64::from))
+                .collect()
+        });
         Ok(PyArray1::from_vec(py, found))
     }
 
