@@ -77,8 +77,6 @@ def main():
             check=True, capture_output=True, text=True,
         )
         b = json.loads(out.stdout)
-        s = b["seconds"]
-        rust_mesh = s["build"] + s["balance"] + s["mesh"]
 
         doc = json.loads(text)
         features = [
@@ -90,26 +88,46 @@ def main():
             }
             for f in doc["features"]
         ]
+        c_file = c_mesh_file(lib, a.threads)
+        entries = [
+            ("Python `mm.mesh(path)`", lambda: mm.mesh(path, threads=a.threads)),
+            ("Python `mm.mesh_geojson(bytes)`", lambda: mm.mesh_geojson(data, threads=a.threads)),
+            ("Python `mm.mesh_geojson(str)`", lambda: mm.mesh_geojson(text, threads=a.threads)),
+            ("Python `mm.mesh_polygons(size, features)` (rings as numpy arrays)",
+             lambda: mm.mesh_polygons(doc["size"], features, threads=a.threads)),
+            ("C ABI `mm_mesh_file` (via ctypes)", lambda: c_file(path)),
+        ]
         m = mm.mesh(path, threads=a.threads)
         leaves, tris = len(m.leaf_offsets) - 1, len(m.triangles)
+        # Interleaved rounds, so that the load of a shared machine spreads over all entries.
+        times = {name: [] for name, _ in entries}
+        for _ in range(a.repeat):
+            for name, f in entries:
+                t = time.perf_counter()
+                r = f()
+                times[name].append(time.perf_counter() - t)
+                del r
+        out2 = subprocess.run(
+            [str(cli), "bench", str(path), "--threads", str(a.threads), "--repeat", str(a.repeat), "--json"],
+            check=True, capture_output=True, text=True,
+        )
+        b2 = json.loads(out2.stdout)
+        # The CLI's medians before and after the Python rounds; the lower total counts.
+        s = min(b["seconds"], b2["seconds"], key=lambda x: x["total"])
+        rust_mesh = s["build"] + s["balance"] + s["mesh"]
         rows = [
             ("CLI `bench`: parse + validate + build + balance + mesh (Rust)", s["total"]),
             ("  of which build + balance + mesh (= `Mesher::mesh`)", rust_mesh),
             ("  of which parse + validate", s["parse"] + s["validate"]),
-            ("Python `mm.mesh(path)`", median_time(lambda: mm.mesh(path, threads=a.threads), a.repeat)),
-            ("Python `mm.mesh_geojson(bytes)`", median_time(lambda: mm.mesh_geojson(data, threads=a.threads), a.repeat)),
-            ("Python `mm.mesh_geojson(str)`", median_time(lambda: mm.mesh_geojson(text, threads=a.threads), a.repeat)),
-            ("Python `mm.mesh_polygons(size, features)` (rings as numpy arrays)",
-             median_time(lambda: mm.mesh_polygons(doc["size"], features, threads=a.threads), a.repeat)),
-            ("C ABI `mm_mesh_file` (via ctypes)", median_time(lambda: c_mesh_file(lib, a.threads)(path), a.repeat)),
-        ]
+        ] + [(name, statistics.median(ts)) for name, ts in times.items()]
         arrays = median_time(lambda: [m.vertices, m.triangles, m.regions, m.boundary_edges, m.boundary_tags], 101)
         pts = np.random.default_rng(1).uniform(0, m.size, size=(1_000_000, 2))
         loc = median_time(lambda: m.locate(pts), a.repeat)
+        load = os.getloadavg()[0]
 
     print(f"board: gen_board({a.size_log2}, {a.components}, {a.seed}), {leaves} leaves with triangles "
           f"({b['leaves']} balanced leaves), {tris} triangles, {len(data) / 1e6:.1f} MB of GeoJSON; "
-          f"{a.threads} threads, median of {a.repeat}\n")
+          f"{a.threads} threads, median of {a.repeat} interleaved rounds; load average {load:.1f}\n")
     print("| entry point | seconds | vs CLI total |")
     print("|---|---:|---:|")
     for name, t in rows:
