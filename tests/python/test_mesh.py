@@ -227,3 +227,34 @@ def test_a_million_leaf_board_meshes():
     m = mm.mesh_geojson(mm.gen_board(12, 300, 1).encode())
     assert len(m.leaf_offsets) - 1 > 900_000
     assert len(m.triangles) > 2_500_000
+
+
+def test_the_gil_is_released_while_meshing():
+    # The main thread counts (waking every millisecond) while a worker meshes; the worker reads
+    # the count just before and just after each call. With forced GIL switches pushed out to
+    # 30 s, a call that held the GIL would leave the count unchanged (checked with sorted(),
+    # which holds it: deltas [0, 0, 0]); a released GIL lets it move. A count, not a time.
+    import sys
+    import threading
+
+    data = mm.gen_board(12, 300, 1).encode()  # ~1e6 leaves
+    count, deltas, done = [0], [], threading.Event()
+
+    def work():
+        for _ in range(3):
+            before = count[0]
+            mm.mesh_geojson(data, threads=1)
+            deltas.append(count[0] - before)
+        done.set()
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(30.0)
+    try:
+        t = threading.Thread(target=work)
+        t.start()
+        while not done.wait(0.001):
+            count[0] += 1
+        t.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert min(deltas) > 0, deltas
