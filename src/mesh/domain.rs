@@ -9,12 +9,12 @@
 //! they write no triangle and no edge. Their vertices, numbered before the domain is known,
 //! are dropped at the end (those no kept triangle or edge uses), keeping the relative order.
 
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 
 use rayon::prelude::*;
 
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::{Ctx, LeafDomain, Mesh, Records, Sink, BORDER, CHUNK, FINER};
+use crate::mesh::{split_slices, Ctx, LeafDomain, Mesh, Records, Sink, BORDER, CHUNK, FINER};
 
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;
@@ -116,33 +116,51 @@ impl Mesh {
     /// Drops the vertices no triangle or boundary edge uses, keeping the others' relative
     /// order, and renumbers the indices.
     pub(crate) fn drop_unused_vertices(&mut self) {
-        let words: Vec<AtomicU64> = (0..self.vertices.len().div_ceil(64))
-            .map(|_| AtomicU64::new(0))
+        let nv = self.vertices.len();
+        // Plain stores (no read-modify-write): every writer writes the same value.
+        let used: Vec<AtomicBool> = (0..nv).map(|_| AtomicBool::new(false)).collect();
+        let mark = |vs: &[u32]| {
+            for &v in vs {
+                used[v as usize].store(true, Relaxed);
+            }
+        };
+        self.triangles.par_chunks(CHUNK).for_each(mark);
+        self.boundary_edges.par_chunks(CHUNK).for_each(mark);
+        let counts: Vec<usize> = used
+            .par_chunks(CHUNK)
+            .map(|c| c.iter().filter(|u| u.load(Relaxed)).count())
             .collect();
-        let mark = |v: &u32| {
-            words[*v as usize / 64].fetch_or(1 << (v % 64), Relaxed);
-        };
-        self.triangles.par_iter().for_each(mark);
-        self.boundary_edges.par_iter().for_each(mark);
-        let words: Vec<u64> = words.into_iter().map(AtomicU64::into_inner).collect();
-        let mut base = Vec::with_capacity(words.len());
-        let mut acc = 0u32;
-        for w in &words {
-            base.push(acc);
-            acc += w.count_ones();
+        let kept: usize = counts.iter().sum();
+        if kept == nv {
+            return;
         }
-        let renumber = |v: &mut u32| {
-            let (w, b) = (*v as usize / 64, *v % 64);
-            *v = base[w] + (words[w] & ((1u64 << b) - 1)).count_ones();
-        };
+        let mut base = Vec::with_capacity(counts.len());
+        let mut acc = 0;
+        for c in &counts {
+            base.push(acc);
+            acc += c;
+        }
+        let mut new_index = vec![0u32; nv];
+        let mut vertices = vec![[0u32; 2]; kept];
+        new_index
+            .par_chunks_mut(CHUNK)
+            .zip(used.par_chunks(CHUNK))
+            .zip(self.vertices.par_chunks(CHUNK))
+            .zip(base.par_iter())
+            .zip(split_slices(&mut vertices, &counts))
+            .for_each(|((((ni, us), ps), &b), out)| {
+                let mut k = 0;
+                for ((n, u), p) in ni.iter_mut().zip(us).zip(ps) {
+                    *n = (b + k) as u32;
+                    if u.load(Relaxed) {
+                        out[k] = *p;
+                        k += 1;
+                    }
+                }
+            });
+        let renumber = |v: &mut u32| *v = new_index[*v as usize];
         self.triangles.par_iter_mut().for_each(renumber);
         self.boundary_edges.par_iter_mut().for_each(renumber);
-        self.vertices = self
-            .vertices
-            .par_iter()
-            .enumerate()
-            .filter(|(v, _)| words[v / 64] >> (v % 64) & 1 != 0)
-            .map(|(_, p)| *p)
-            .collect();
+        self.vertices = vertices;
     }
 }
