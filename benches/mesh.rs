@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use mortonmesh::pointer::PointerTree;
-use mortonmesh::{board_for_leaves, write_mesh, Balance, Format, LinearTree, Mesh};
+use mortonmesh::{board_for_leaves, write_mesh, Balance, Format, LinearTree, Mesh, MeshTimes};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -31,6 +31,42 @@ fn bench(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::new("pointer", n), &p, |b, p| {
                 b.iter(|| black_box(p.mesh(&layout)))
             });
+        }
+    }
+    g.finish();
+
+    // The mesh pass's own passes (each line times one pass of a whole run).
+    let mut g = c.benchmark_group("mesh-passes");
+    g.sample_size(10).warm_up_time(Duration::from_secs(1));
+    for n in sizes().into_iter().filter(|&n| n >= 1_000_000) {
+        let layout = board_for_leaves(n, 1);
+        let tree = LinearTree::from_layout(&layout).balance(Balance::Edge);
+        g.throughput(Throughput::Elements(tree.len() as u64));
+        let passes: [(&str, fn(&MeshTimes) -> f64); 5] = [
+            ("records", |t| t.records),
+            ("links", |t| t.links),
+            ("labels", |t| t.labels),
+            ("counts", |t| t.counts),
+            ("fill", |t| t.fill),
+        ];
+        for (threads, p) in [("1t", &one), ("2t", &two)] {
+            for (pass, get) in passes {
+                let id = BenchmarkId::new(format!("{pass}/{threads}"), n);
+                g.bench_with_input(id, &tree, |b, t| {
+                    p.install(|| {
+                        b.iter_custom(|iters| {
+                            let mut s = 0.0;
+                            for _ in 0..iters {
+                                let (mesh, times) =
+                                    Mesh::from_tree_timed(&layout, t).expect("mesh");
+                                black_box(mesh);
+                                s += get(&times);
+                            }
+                            Duration::from_secs_f64(s)
+                        })
+                    })
+                });
+            }
         }
     }
     g.finish();

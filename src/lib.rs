@@ -59,6 +59,5 @@ pub use layout::{
     board, board_for_leaves, parse_geojson, parse_layout, read_layout, validate_layout, Edge,
     Feature, InputError, InputErrorKind, Layout, Point, Polygon, Site, MAX_COMPONENTS,
 };
-pub use mesh::MeshStats;
-pub use mesh::{Mesh, BORDER_TAG};
+pub use mesh::{Mesh, MeshStats, MeshTimes, BORDER_TAG};
 pub use tree::{Balance, BalanceStats, LinearTree, PointTree, SideNeighbours};

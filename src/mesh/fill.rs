@@ -1,0 +1,422 @@
+//! The count and fill passes. **count**: each leaf's triangles, boundary edges and *owned*
+//! vertices. A vertex is owned by the leaf that holds the unit cell to its north-east (clamped at
+//! the border of Q), so a leaf owns its SW corner, the midpoints of its finer S and W sides, its
+//! centre, and on the E / N border of Q its corners there; prefix sums give every leaf its slice
+//! of each output buffer. **fill**: each leaf writes its vertices, triangles (counter-clockwise),
+//! regions and boundary edges into its slices. Indices of vertices owned by a neighbour come
+//! from that neighbour's slice base and a fixed order within it (no searching).
+
+use rayon::prelude::*;
+
+use crate::error::Error;
+use crate::key::MAX_LEVEL;
+use crate::layout::geom::Layout;
+use crate::mesh::boundary::{CellInfo, E, N, S, W};
+use crate::mesh::domain::Count;
+use crate::mesh::{
+    emit_leaf, input_sides, offsets, split_slices, Ctx, LeafVertices, Mesh, Sink, BORDER, CHUNK,
+    FINER,
+};
+
+/// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
+#[derive(Clone, Copy)]
+struct Owned {
+    s_mid: u32,
+    w_mid: u32,
+    centre: u32,
+    se: u32,
+    nw: u32,
+    ne: u32,
+    count: u32,
+}
+
+const fn has(flags: u8, bit: u8) -> u32 {
+    (flags & bit != 0) as u32
+}
+
+/// [`Owned`] for every flag byte, computed at compile time.
+const OWNED: [Owned; 256] = {
+    let mut t = [Owned {
+        s_mid: 0,
+        w_mid: 0,
+        centre: 0,
+        se: 0,
+        nw: 0,
+        ne: 0,
+        count: 0,
+    }; 256];
+    let mut f = 0;
+    while f < 256 {
+        let flags = f as u8;
+        let east_border = has(flags, BORDER[E]);
+        let north_border = has(flags, BORDER[N]);
+        let s_mid = 1;
+        let w_mid = s_mid + has(flags, FINER[S]);
+        let centre = w_mid + has(flags, FINER[W]);
+        let se = centre + (flags & 15 != 0) as u32;
+        let nw = se + east_border;
+        let ne = nw + north_border;
+        let count = ne + east_border * north_border;
+        t[f] = Owned {
+            s_mid,
+            w_mid,
+            centre,
+            se,
+            nw,
+            ne,
+            count,
+        };
+        f += 1;
+    }
+    t
+};
+
+/// Where every leaf writes: its first owned vertex, and per chunk of leaves the totals
+/// (owned vertices, triangles, boundary edges, leaves with triangles) and triangle offset.
+pub(super) struct Plan {
+    vbase: Vec<u32>,
+    totals: Vec<[u32; 4]>,
+    toff: Vec<usize>,
+    nv: usize,
+    nt: usize,
+    nb: usize,
+    nl: usize,
+}
+
+impl Ctx<'_> {
+    #[inline]
+    fn owned(&self, i: usize) -> Owned {
+        OWNED[self.flags[i] as usize]
+    }
+
+    /// (triangles, boundary edges) of leaf `i`.
+    #[inline]
+    fn counts(&self, i: usize, cell: Option<&CellInfo>) -> (u32, u32) {
+        if self.domain.is_some() {
+            // Which triangles and edges a leaf keeps depends on the domain around it: count
+            // what the emitter writes.
+            let mut count = Count::default();
+            let v = LeafVertices {
+                corners: [0; 4],
+                mids: [0, 1, 2, 3].map(|side| (self.flags[i] & FINER[side] != 0).then_some(0)),
+                centre: self.steiner(i).then_some(0),
+            };
+            let dom = self.leaf_domain(i);
+            emit_leaf(&v, self.flags[i], cell, 0, &|_| 0, Some(&dom), &mut count);
+            return (count.triangles, count.edges);
+        }
+        let f = self.flags[i];
+        let tris = if self.steiner(i) {
+            4 + (f & 15).count_ones()
+        } else {
+            2
+        };
+        let mut b = (f >> 4).count_ones();
+        if let Some(c) = cell {
+            b += input_sides(c, f).count_ones() + (c.diag != 0) as u32;
+        }
+        (tris, b)
+    }
+
+    /// The count pass. Errors if the tree is not an edge-balanced refinement of the layout's.
+    pub(super) fn plan(&self) -> Result<Plan, Error> {
+        let n = self.leaves.len();
+        let mut vbase = vec![0u32; n];
+        let totals: Vec<[u32; 4]> = vbase
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(ci, vb)| {
+                let first = ci * CHUNK;
+                let mut c = self.cell_cursor(first);
+                let mut t = [0u32; 4];
+                for (j, slot) in vb.iter_mut().enumerate() {
+                    let i = first + j;
+                    let cell = self.cell(i, &mut c);
+                    if cell.is_some_and(|c| c.diag != 0) && self.steiner(i)
+                        || !self.side_balanced(i)
+                    {
+                        // Neither happens for a balanced tree of the layout: a cut cell is a
+                        // unit square, and a finer side has exactly two leaves.
+                        return [u32::MAX; 4];
+                    }
+                    *slot = t[0];
+                    t[0] += self.owned(i).count;
+                    let (tr, b) = self.counts(i, cell);
+                    t[1] += tr;
+                    t[2] += b;
+                    t[3] += (tr > 0) as u32;
+                }
+                t
+            })
+            .collect();
+        if totals.iter().any(|t| t[0] == u32::MAX) {
+            return Err(Error::InvalidTree(
+                "the tree is not edge-balanced, or not a refinement of the layout's".into(),
+            ));
+        }
+        let col = |c: usize| totals.iter().map(|t| t[c]).collect::<Vec<u32>>();
+        let (voff, nv) = offsets(&col(0));
+        let (toff, nt) = offsets(&col(1));
+        let nb = offsets(&col(2)).1;
+        let nl = offsets(&col(3)).1;
+        if nv >= u32::MAX as usize {
+            return Err(Error::InvalidTree(
+                "too many vertices for u32 indices".into(),
+            ));
+        }
+        vbase
+            .par_chunks_mut(CHUNK)
+            .zip(voff.par_iter())
+            .for_each(|(vb, &o)| vb.iter_mut().for_each(|v| *v += o as u32));
+        Ok(Plan {
+            vbase,
+            totals,
+            toff,
+            nv,
+            nt,
+            nb,
+            nl,
+        })
+    }
+
+    /// The fill pass.
+    pub(super) fn fill(&self, layout: &Layout, plan: &Plan, labels: &[u32]) -> Mesh {
+        let n = self.leaves.len();
+        let Plan {
+            vbase,
+            totals,
+            toff,
+            nv,
+            nt,
+            nb,
+            nl,
+        } = plan;
+        let (nv, nt, nb, nl) = (*nv, *nt, *nb, *nl);
+        let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
+        let material = |lab: u32| {
+            if lab == 0 {
+                0
+            } else {
+                materials[lab as usize - 1]
+            }
+        };
+        let mut mesh = Mesh {
+            size_log2: layout.size_log2(),
+            vertices: vec![[0, 0]; nv],
+            triangles: vec![0; 3 * nt],
+            regions: vec![0; nt],
+            boundary_edges: vec![0; 2 * nb],
+            boundary_tags: vec![0; nb],
+            leaf_offsets: vec![0; nl + 1],
+        };
+        mesh.leaf_offsets[nl] = nt as u32;
+        let lens = |t: usize, scale: usize| -> Vec<usize> {
+            totals.iter().map(|x| x[t] as usize * scale).collect()
+        };
+        let vs = split_slices(&mut mesh.vertices, &lens(0, 1));
+        let ts = split_slices(&mut mesh.triangles, &lens(1, 3));
+        let rs = split_slices(&mut mesh.regions, &lens(1, 1));
+        let bs = split_slices(&mut mesh.boundary_edges, &lens(2, 2));
+        let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
+        let ls = split_slices(&mut mesh.leaf_offsets[..nl], &lens(3, 1));
+        let shift = MAX_LEVEL - layout.size_log2();
+        vs.into_par_iter()
+            .zip(ts)
+            .zip(rs)
+            .zip(bs)
+            .zip(bt)
+            .zip(ls)
+            .enumerate()
+            .for_each(|(ci, (((((vs, ts), rs), bs), bt), ls))| {
+                let mut out = Out {
+                    vs,
+                    ts,
+                    rs,
+                    bs,
+                    bt,
+                    nv: 0,
+                    nt: 0,
+                    nb: 0,
+                };
+                let first = ci * CHUNK;
+                let mut c = self.cell_cursor(first);
+                let mut leaf = 0;
+                for i in first..(first + CHUNK).min(n) {
+                    let cell = self.cell(i, &mut c);
+                    let before = out.nt;
+                    self.fill_leaf(i, cell, vbase, labels, &material, shift, &mut out);
+                    if out.nt > before {
+                        ls[leaf] = (toff[ci] + before) as u32;
+                        leaf += 1;
+                    }
+                }
+            });
+        mesh
+    }
+
+    /// The index of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
+    /// cell north-east of `v`: `v` is its SW corner, or the midpoint of its S or W side.
+    #[inline]
+    fn at_owner(&self, o: u32, vx: u32, vy: u32, vbase: &[u32]) -> u32 {
+        let k = self.leaves[o as usize];
+        let (ox, oy) = (k.x(), k.y());
+        let b = vbase[o as usize];
+        if ox == vx && oy == vy {
+            b
+        } else if oy == vy {
+            b + self.owned(o as usize).s_mid
+        } else {
+            b + self.owned(o as usize).w_mid
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn fill_leaf(
+        &self,
+        i: usize,
+        cell: Option<&CellInfo>,
+        vbase: &[u32],
+        labels: &[u32],
+        material: &impl Fn(u32) -> u32,
+        shift: u32,
+        out: &mut Out<'_>,
+    ) {
+        let k = self.leaves[i];
+        let (x, y, s) = (k.x(), k.y(), k.side());
+        let h = s / 2;
+        let f = self.flags[i];
+        let own = self.owned(i);
+        let base = vbase[i];
+        let finer = |side: usize| f & FINER[side] != 0;
+        let (east_b, north_b) = (f & BORDER[E] != 0, f & BORDER[N] != 0);
+        let steiner = self.steiner(i);
+
+        // Owned vertices, in the fixed order of `Owned`.
+        out.vertex(x, y, shift);
+        if finer(S) {
+            out.vertex(x + h, y, shift);
+        }
+        if finer(W) {
+            out.vertex(x, y + h, shift);
+        }
+        if steiner {
+            out.vertex(x + h, y + h, shift);
+        }
+        if east_b {
+            out.vertex(x + s, y, shift);
+        }
+        if north_b {
+            out.vertex(x, y + s, shift);
+        }
+        if east_b && north_b {
+            out.vertex(x + s, y + s, shift);
+        }
+
+        // The others, through the east and north links (no searching): the SW child of a finer
+        // east square links north to the NW child, which links north to the leaf at the NE corner.
+        let (east, north) = (self.east[i], self.north[i]);
+        let level = |j: u32| self.leaves[j as usize].level();
+        let sw = base;
+        // A coarser neighbour across a side has this leaf's corner as its SW corner or as the
+        // midpoint of its side; which one follows from this leaf's place in its parent.
+        let (lx, ly) = (k.child_index() & 1 != 0, k.child_index() & 2 != 0);
+        let se = if east_b {
+            base + own.se
+        } else if level(east) < k.level() && ly {
+            vbase[east as usize] + self.owned(east as usize).w_mid
+        } else {
+            vbase[east as usize]
+        };
+        let nw = if north_b {
+            base + own.nw
+        } else if level(north) < k.level() && lx {
+            vbase[north as usize] + self.owned(north as usize).s_mid
+        } else {
+            vbase[north as usize]
+        };
+        let e_mid = || self.north[east as usize]; // owner of (x+s, y+h) when E is finer
+        let n_mid = || north + 1; // the SE child of the finer north square
+        let ne = match (east_b, north_b) {
+            (true, true) => base + own.ne,
+            (true, false) => {
+                let p = if finer(N) { n_mid() } else { north };
+                vbase[p as usize] + self.owned(p as usize).se
+            }
+            (false, true) => {
+                let p = if finer(E) { e_mid() } else { east };
+                vbase[p as usize] + self.owned(p as usize).nw
+            }
+            (false, false) => {
+                if level(east) > k.level() {
+                    self.at_owner(self.north[e_mid() as usize], x + s, y + s, vbase)
+                } else if level(east) < k.level() && !ly {
+                    // A coarser east leaf whose W midpoint is this corner.
+                    vbase[east as usize] + self.owned(east as usize).w_mid
+                } else {
+                    self.at_owner(self.north[east as usize], x + s, y + s, vbase)
+                }
+            }
+        };
+
+        let vertices = LeafVertices {
+            corners: [sw, se, ne, nw],
+            mids: [
+                finer(S).then(|| base + own.s_mid),
+                finer(E).then(|| vbase[e_mid() as usize]),
+                finer(N).then(|| vbase[n_mid() as usize]),
+                finer(W).then(|| base + own.w_mid),
+            ],
+            centre: steiner.then(|| base + own.centre),
+        };
+        let dom = self.domain.is_some().then(|| self.leaf_domain(i));
+        emit_leaf(&vertices, f, cell, labels[i], material, dom.as_ref(), out);
+    }
+}
+
+/// A chunk's output slices and how far each is filled.
+struct Out<'a> {
+    vs: &'a mut [[u32; 2]],
+    ts: &'a mut [u32],
+    rs: &'a mut [u32],
+    bs: &'a mut [u32],
+    bt: &'a mut [u32],
+    nv: usize,
+    nt: usize,
+    nb: usize,
+}
+
+impl Sink for Out<'_> {
+    #[inline]
+    fn tri(&mut self, a: u32, b: u32, c: u32, region: u32) {
+        self.ts[3 * self.nt..3 * self.nt + 3].copy_from_slice(&[a, b, c]);
+        self.rs[self.nt] = region;
+        self.nt += 1;
+    }
+    #[inline]
+    fn edge(&mut self, a: u32, b: u32, tag: u32) {
+        self.bs[2 * self.nb..2 * self.nb + 2].copy_from_slice(&[a, b]);
+        self.bt[self.nb] = tag;
+        self.nb += 1;
+    }
+}
+
+impl Out<'_> {
+    #[inline]
+    fn vertex(&mut self, x: u32, y: u32, shift: u32) {
+        self.vs[self.nv] = [x >> shift, y >> shift];
+        self.nv += 1;
+    }
+}
+
+/// The pointer pipeline appends to the mesh's buffers.
+impl Sink for Mesh {
+    fn tri(&mut self, a: u32, b: u32, c: u32, region: u32) {
+        self.triangles.extend([a, b, c]);
+        self.regions.push(region);
+    }
+    fn edge(&mut self, a: u32, b: u32, tag: u32) {
+        self.boundary_edges.extend([a, b]);
+        self.boundary_tags.push(tag);
+    }
+}
