@@ -9,7 +9,9 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::Command;
 
-use mortonmesh::{write_mesh_file, Balance, Format, LinearTree, Mesh};
+use mortonmesh::{
+    validate_layout, write_mesh_file, Balance, Feature, Format, Layout, LinearTree, Mesh, Polygon,
+};
 
 fn python() -> String {
     std::env::var("MORTONMESH_PYTHON").unwrap_or_else(|_| "python3".into())
@@ -30,10 +32,38 @@ fn meshio_and_gmsh_read_our_files() {
         println!("SKIPPED reader round trip: {msg}");
         return;
     }
-    let layout = mortonmesh::board(9, 40, 11);
+    let board = mortonmesh::board(9, 40, 11);
+    // The same board with a chamfered outline as its mesh domain (what fits inside it).
+    let outline = vec![Polygon::new(
+        vec![[3, 5], [400, 5], [470, 75], [470, 500], [3, 500]],
+        vec![],
+    )];
+    let inside: Vec<Feature> = board
+        .features()
+        .iter()
+        .filter(|f| {
+            Layout::new(9, vec![(*f).clone()])
+                .and_then(|l| l.with_domain(outline.clone()))
+                .is_ok_and(|l| validate_layout(&l).is_ok())
+        })
+        .cloned()
+        .collect();
+    let domain = Layout::new(9, inside)
+        .unwrap()
+        .with_domain(outline)
+        .unwrap();
+    assert!(domain.features().len() > 20);
+    for (i, layout) in [board, domain].iter().enumerate() {
+        round_trip(layout, i);
+    }
+}
+
+fn round_trip(layout: &Layout, case: usize) {
+    let layout = layout.clone();
     let tree = LinearTree::from_layout(&layout).balance(Balance::Edge);
     let mesh = Mesh::from_tree(&layout, &tree).unwrap();
-    let dir: PathBuf = std::env::temp_dir().join(format!("mortonmesh-rt-{}", std::process::id()));
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("mortonmesh-rt-{}-{case}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for (name, f) in [
         ("mesh.msh", Format::Msh),
