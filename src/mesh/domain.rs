@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 use rayon::prelude::*;
 
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::{split_slices, Ctx, LeafDomain, Mesh, Records, Sink, BORDER, CHUNK, FINER};
+use crate::mesh::{split_slices, Ctx, LeafDomain, Mesh, Records, BORDER, CHUNK, FINER};
 
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;
@@ -91,24 +91,6 @@ impl Ctx<'_> {
             cut: (d & CUT != 0).then_some(d & SLASH != 0),
             across,
         }
-    }
-}
-
-/// A sink that only counts, for the count pass.
-#[derive(Default)]
-pub(super) struct Count {
-    pub triangles: u32,
-    pub edges: u32,
-}
-
-impl Sink for Count {
-    #[inline]
-    fn tri(&mut self, _: u32, _: u32, _: u32, _: u32) {
-        self.triangles += 1;
-    }
-    #[inline]
-    fn edge(&mut self, _: u32, _: u32, _: u32) {
-        self.edges += 1;
     }
 }
 

@@ -12,7 +12,6 @@ use crate::error::Error;
 use crate::key::MAX_LEVEL;
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
-use crate::mesh::domain::Count;
 use crate::mesh::{
     emit_leaf, input_sides, offsets, split_slices, Ctx, LeafVertices, Mesh, Sink, BORDER, CHUNK,
     FINER,
@@ -92,30 +91,48 @@ impl Ctx<'_> {
     /// (triangles, boundary edges) of leaf `i`.
     #[inline]
     fn counts(&self, i: usize, cell: Option<&CellInfo>) -> (u32, u32) {
-        if self.domain.is_some() {
-            // Which triangles and edges a leaf keeps depends on the domain around it: count
-            // what the emitter writes.
-            let mut count = Count::default();
-            let v = LeafVertices {
-                corners: [0; 4],
-                mids: [0, 1, 2, 3].map(|side| (self.flags[i] & FINER[side] != 0).then_some(0)),
-                centre: self.steiner(i).then_some(0),
-            };
-            let dom = self.leaf_domain(i);
-            emit_leaf(&v, self.flags[i], cell, 0, &|_| 0, Some(&dom), &mut count);
-            return (count.triangles, count.edges);
-        }
         let f = self.flags[i];
+        let copper_edges =
+            cell.map_or(0, |c| input_sides(c, f).count_ones() + (c.diag != 0) as u32);
+        if self.domain.is_some() {
+            return self.domain_counts(i, cell, copper_edges);
+        }
         let tris = if self.steiner(i) {
             4 + (f & 15).count_ones()
         } else {
             2
         };
-        let mut b = (f >> 4).count_ones();
-        if let Some(c) = cell {
-            b += input_sides(c, f).count_ones() + (c.diag != 0) as u32;
+        (tris, (f >> 4).count_ones() + copper_edges)
+    }
+
+    /// (triangles, boundary edges) of leaf `i` inside the domain, as the emitter writes them.
+    #[inline]
+    fn domain_counts(&self, i: usize, cell: Option<&CellInfo>, copper_edges: u32) -> (u32, u32) {
+        let f = self.flags[i];
+        let d = self.leaf_domain(i);
+        let inside = |side: usize| (d.sides >> side & 1) as u32;
+        let cut = d.cut.is_some() || cell.is_some_and(|c| c.diag != 0);
+        let tris = if cut {
+            inside(S) + inside(N)
+        } else if inside(S) == 0 {
+            0
+        } else if self.steiner(i) {
+            4 + (f & 15).count_ones()
+        } else {
+            2
+        };
+        let mut edges = copper_edges + d.cut.is_some() as u32;
+        for (side, bit) in [(E, 0), (N, 2)] {
+            if f & BORDER[side] == 0 {
+                let across = d.across >> bit;
+                let halves = if f & FINER[side] != 0 { 3 } else { 1 };
+                edges += ((across ^ (inside(side) as u8 * 3)) & halves).count_ones();
+            }
         }
-        (tris, b)
+        for side in [S, E, N, W] {
+            edges += (f & BORDER[side] != 0) as u32 * inside(side);
+        }
+        (tris, edges)
     }
 
     /// The count pass. Errors if the tree is not an edge-balanced refinement of the layout's.
