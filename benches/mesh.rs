@@ -12,6 +12,9 @@ use std::time::Duration;
 mod common;
 use common::{pool, sizes};
 
+/// One pass's time, out of a run's [`MeshTimes`].
+type Pass = fn(&MeshTimes) -> f64;
+
 fn bench(c: &mut Criterion) {
     let one = pool(1);
     let two = pool(2);
@@ -42,7 +45,7 @@ fn bench(c: &mut Criterion) {
         let layout = board_for_leaves(n, 1);
         let tree = LinearTree::from_layout(&layout).balance(Balance::Edge);
         g.throughput(Throughput::Elements(tree.len() as u64));
-        let passes: [(&str, fn(&MeshTimes) -> f64); 5] = [
+        let passes: [(&str, Pass); 5] = [
             ("records", |t| t.records),
             ("links", |t| t.links),
             ("labels", |t| t.labels),
