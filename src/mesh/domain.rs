@@ -23,8 +23,8 @@ const SLASH: u8 = 32;
 
 impl Ctx<'_> {
     /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`].
-    /// `inside` holds the domain's labels (the E piece's for a cut cell).
-    pub(super) fn domain_sides(&self, recs: Records<'_>, inside: &[u32]) -> Vec<u8> {
+    /// `labels[i][1]` is the domain's label of leaf `i` (the E piece's for a cut cell).
+    pub(super) fn domain_sides(&self, recs: Records<'_>, labels: &[[u32; 2]]) -> Vec<u8> {
         let mut out = vec![0u8; self.leaves.len()];
         out.par_chunks_mut(CHUNK)
             .enumerate()
@@ -51,9 +51,53 @@ impl Ctx<'_> {
                             let bits = lower << S | e << E | upper << N | w << W;
                             bits | CUT | if slash { SLASH } else { 0 }
                         }
-                        None if inside[i] != 0 => 15,
+                        None if labels[i][1] != 0 => 15,
                         None => 0,
                     };
+                }
+            });
+        out
+    }
+
+    /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
+    /// pieces' sides of every leaf and of the leaves across its E and N sides.
+    pub(super) fn domain_leaves(&self, dsides: &[u8]) -> Vec<u16> {
+        let mut out = vec![0u16; self.leaves.len()];
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(ci, part)| {
+                for (j, o) in part.iter_mut().enumerate() {
+                    let i = ci * CHUNK + j;
+                    let d = dsides[i];
+                    let f = self.flags[i];
+                    let has = |j: u32, side: usize| dsides[j as usize] >> side & 1;
+                    let mut across = 0u8;
+                    if f & BORDER[E] == 0 {
+                        let e = self.east[i];
+                        let lower = has(e, W);
+                        let upper = if f & FINER[E] != 0 {
+                            has(self.north[e as usize], W)
+                        } else {
+                            lower
+                        };
+                        across |= lower | upper << 1;
+                    }
+                    if f & BORDER[N] == 0 {
+                        let n = self.north[i];
+                        // A finer N side: the leaf `n` is its west half, the next its east half.
+                        let (east, west) = if f & FINER[N] != 0 {
+                            (has(n + 1, S), has(n, S))
+                        } else {
+                            (has(n, S), has(n, S))
+                        };
+                        across |= east << 2 | west << 3;
+                    }
+                    *o = LeafDomain {
+                        sides: d & 15,
+                        cut: (d & CUT != 0).then_some(d & SLASH != 0),
+                        across,
+                    }
+                    .pack();
                 }
             });
         out
@@ -62,35 +106,7 @@ impl Ctx<'_> {
     /// What the domain does at leaf `i`, for the emitter.
     #[inline]
     pub(super) fn leaf_domain(&self, i: usize) -> LeafDomain {
-        let d = self.dsides[i];
-        let f = self.flags[i];
-        let has = |j: u32, side: usize| self.dsides[j as usize] >> side & 1;
-        let mut across = 0u8;
-        if f & BORDER[E] == 0 {
-            let e = self.east[i];
-            let lower = has(e, W);
-            let upper = if f & FINER[E] != 0 {
-                has(self.north[e as usize], W)
-            } else {
-                lower
-            };
-            across |= lower | upper << 1;
-        }
-        if f & BORDER[N] == 0 {
-            let n = self.north[i];
-            // A finer N side: the leaf `n` is its west half, the next leaf its east half.
-            let (east, west) = if f & FINER[N] != 0 {
-                (has(n + 1, S), has(n, S))
-            } else {
-                (has(n, S), has(n, S))
-            };
-            across |= east << 2 | west << 3;
-        }
-        LeafDomain {
-            sides: d & 15,
-            cut: (d & CUT != 0).then_some(d & SLASH != 0),
-            across,
-        }
+        LeafDomain::unpack(self.dleaf[i])
     }
 }
 

@@ -55,6 +55,24 @@ impl LeafDomain {
     fn inside(&self, side: usize) -> bool {
         self.sides & (1 << side) != 0
     }
+
+    /// Sixteen bits: sides in 0..4, cut in 4, slash in 5, across in 8..12.
+    pub(crate) fn pack(self) -> u16 {
+        let cut = match self.cut {
+            None => 0,
+            Some(slash) => 16 | (slash as u16) << 5,
+        };
+        self.sides as u16 | cut | (self.across as u16) << 8
+    }
+
+    /// The inverse of [`LeafDomain::pack`].
+    pub(crate) fn unpack(v: u16) -> LeafDomain {
+        LeafDomain {
+            sides: (v & 15) as u8,
+            cut: (v & 16 != 0).then_some(v & 32 != 0),
+            across: (v >> 8) as u8,
+        }
+    }
 }
 
 /// The book's three cases for one leaf, then its boundary edges (the input segments this cell

@@ -197,7 +197,12 @@ impl Ctx<'_> {
     }
 
     /// The fill pass.
-    pub(super) fn fill(&self, layout: &Layout, plan: &Plan, labels: &[u32]) -> Mesh {
+    pub(super) fn fill<const N: usize>(
+        &self,
+        layout: &Layout,
+        plan: &Plan,
+        labels: &[[u32; N]],
+    ) -> Mesh {
         let n = self.leaves.len();
         let Plan {
             vbase,
@@ -258,10 +263,11 @@ impl Ctx<'_> {
                 let first = ci * CHUNK;
                 let mut c = self.cell_cursor(first);
                 let mut leaf = 0;
-                for i in first..(first + CHUNK).min(n) {
+                let end = (first + CHUNK).min(n);
+                for (i, label) in (first..end).zip(&labels[first..end]) {
                     let cell = self.cell(i, &mut c);
                     let before = out.nt;
-                    self.fill_leaf(i, cell, vbase, labels, &material, shift, &mut out);
+                    self.fill_leaf(i, cell, vbase, label[0], &material, shift, &mut out);
                     if out.nt > before {
                         ls[leaf] = (toff[ci] + before) as u32;
                         leaf += 1;
@@ -294,7 +300,7 @@ impl Ctx<'_> {
         i: usize,
         cell: Option<&CellInfo>,
         vbase: &[u32],
-        labels: &[u32],
+        label: u32,
         material: &impl Fn(u32) -> u32,
         shift: u32,
         out: &mut Out<'_>,
@@ -387,7 +393,7 @@ impl Ctx<'_> {
             centre: steiner.then(|| base + own.centre),
         };
         let dom = self.domain.is_some().then(|| self.leaf_domain(i));
-        emit_leaf(&vertices, f, cell, labels[i], material, dom.as_ref(), out);
+        emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
     }
 }
 

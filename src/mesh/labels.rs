@@ -17,12 +17,12 @@ impl Ctx<'_> {
     /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
     /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
     ///
-    /// `recs` are the features' records, or (for the mesh domain) the domain's, whose labels
-    /// are then 1 inside the domain and 0 outside.
-    pub(super) fn labels(&self, recs: Records<'_>) -> Vec<u32> {
+    /// `recs` are the features' records, and (for a mesh domain) the domain's, whose labels
+    /// are then 1 inside the domain and 0 outside: one walk labels both, sharing the pushers.
+    pub(super) fn labels<const N: usize>(&self, recs: [Records<'_>; N]) -> Vec<[u32; N]> {
         const PLACEHOLDER: u32 = 1 << 31;
         let n = self.leaves.len();
-        let mut lab = vec![0u32; n];
+        let mut lab = vec![[0u32; N]; n];
         let tables: Vec<Vec<(u32, usize)>> = lab
             .par_chunks_mut(CHUNK)
             .enumerate()
@@ -31,21 +31,32 @@ impl Ctx<'_> {
                 let end = first + labs.len();
                 let mut done = bitvec::bitvec![0; labs.len()];
                 let mut table: Vec<(u32, usize)> = Vec::new();
-                let mut c = recs.cursor(self.leaves[first]);
+                let mut cursors = recs.map(|r| r.cursor(self.leaves[first]));
                 for j in 0..labs.len() {
                     let i = first + j;
-                    // The pieces touching the E and the N side.
-                    let [le, ln] = match recs.at(self.leaves[i], &mut c).and_then(seed_labels) {
-                        Some(seed) => seed,
-                        None if done[j] => [labs[j]; 2],
-                        None => match self.pusher(i) {
-                            Some(p) => {
-                                table.push(p);
-                                [PLACEHOLDER | (table.len() as u32 - 1); 2]
-                            }
-                            None => [0, 0], // the leaf at the origin: outside
-                        },
+                    let k = self.leaves[i];
+                    let mut seeds = [None; N];
+                    for (s, seed) in seeds.iter_mut().enumerate() {
+                        *seed = recs[s].at(k, &mut cursors[s]).and_then(seed_labels);
+                    }
+                    // A leaf neither seeded nor pushed within the chunk asks its pusher.
+                    let pushed = if !done[j] && seeds.iter().any(Option::is_none) {
+                        self.pusher(i).map(|p| {
+                            table.push(p);
+                            PLACEHOLDER | (table.len() as u32 - 1)
+                        })
+                    } else {
+                        None
                     };
+                    // The pieces touching the E and the N side.
+                    let (mut le, mut ln) = ([0u32; N], [0u32; N]);
+                    for s in 0..N {
+                        [le[s], ln[s]] = match seeds[s] {
+                            Some(seed) => seed,
+                            None if done[j] => [labs[j][s]; 2],
+                            None => [pushed.unwrap_or(0); 2], // 0: the leaf at the origin
+                        };
+                    }
                     labs[j] = le;
                     for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
                         let t = t as usize;
@@ -59,20 +70,21 @@ impl Ctx<'_> {
             })
             .collect();
         // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
-        let mut resolved: Vec<Vec<u32>> = Vec::with_capacity(tables.len());
+        let mut resolved: Vec<Vec<[u32; N]>> = Vec::with_capacity(tables.len());
         for table in &tables {
             let r = table
                 .iter()
                 .map(|&(m, piece)| {
-                    let v = match Self::cut_piece(recs, self.leaves[m as usize], piece) {
-                        Some(v) => v,
-                        None => lab[m as usize],
-                    };
-                    if v & PLACEHOLDER != 0 {
-                        resolved[m as usize / CHUNK][(v & !PLACEHOLDER) as usize]
-                    } else {
-                        v
-                    }
+                    let m = m as usize;
+                    std::array::from_fn(|s| {
+                        let v =
+                            Self::cut_piece(recs[s], self.leaves[m], piece).unwrap_or(lab[m][s]);
+                        if v & PLACEHOLDER != 0 {
+                            resolved[m / CHUNK][(v & !PLACEHOLDER) as usize][s]
+                        } else {
+                            v
+                        }
+                    })
                 })
                 .collect();
             resolved.push(r);
@@ -80,8 +92,12 @@ impl Ctx<'_> {
         lab.par_chunks_mut(CHUNK)
             .zip(resolved.par_iter())
             .for_each(|(labs, r)| {
-                for l in labs.iter_mut().filter(|l| **l & PLACEHOLDER != 0) {
-                    *l = r[(*l & !PLACEHOLDER) as usize];
+                for l in labs.iter_mut() {
+                    for (s, v) in l.iter_mut().enumerate() {
+                        if *v & PLACEHOLDER != 0 {
+                            *v = r[(*v & !PLACEHOLDER) as usize][s];
+                        }
+                    }
                 }
             });
         lab

@@ -111,9 +111,8 @@ struct Ctx<'a> {
     east: Vec<u32>,
     north: Vec<u32>,
     flags: Vec<u8>,
-    /// With a domain: per leaf, bits (S, E, N, W) set where the piece touching that side lies
-    /// inside the domain (all four alike unless the domain's boundary cuts the leaf).
-    dsides: Vec<u8>,
+    /// With a domain: what it does at each leaf ([`LeafDomain`] packed).
+    dleaf: Vec<u16>,
 }
 
 const CHUNK: usize = 1 << 12;
@@ -245,22 +244,31 @@ impl Mesh {
             east,
             north,
             flags,
-            dsides: Vec::new(),
+            dleaf: Vec::new(),
         };
 
         // Labels along Morton order: [piece touching E side, piece touching N side]. With a
         // domain, which pieces of each leaf lie inside it, from the domain's own labels.
-        let labels = ctx.labels(ctx.copper);
-        lap(&mut times.labels);
-        if let Some(recs) = ctx.domain {
-            let inside = ctx.labels(recs);
-            ctx.dsides = ctx.domain_sides(recs, &inside);
-        }
-        lap(&mut times.domain);
-
-        let plan = ctx.plan()?;
-        lap(&mut times.counts);
-        let mut mesh = ctx.fill(layout, &plan, &labels);
+        // (One walk labels both.)
+        let mut mesh = match ctx.domain {
+            None => {
+                let labels = ctx.labels([ctx.copper]);
+                lap(&mut times.labels);
+                let plan = ctx.plan()?;
+                lap(&mut times.counts);
+                ctx.fill(layout, &plan, &labels)
+            }
+            Some(recs) => {
+                let labels = ctx.labels([ctx.copper, recs]);
+                lap(&mut times.labels);
+                let dsides = ctx.domain_sides(recs, &labels);
+                ctx.dleaf = ctx.domain_leaves(&dsides);
+                lap(&mut times.domain);
+                let plan = ctx.plan()?;
+                lap(&mut times.counts);
+                ctx.fill(layout, &plan, &labels)
+            }
+        };
         lap(&mut times.fill);
         if ctx.domain.is_some() {
             let mut t = 0.0;
