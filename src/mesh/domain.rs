@@ -9,12 +9,12 @@
 //! they write no triangle and no edge. Their vertices, numbered before the domain is known,
 //! are dropped at the end (those no kept triangle or edge uses), keeping the relative order.
 
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 
 use rayon::prelude::*;
 
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::{Ctx, LeafDomain, Mesh, Records, Sink, BORDER, CHUNK, FINER};
+use crate::mesh::{split_slices, Ctx, LeafDomain, Mesh, Records, BORDER, CHUNK, FINER};
 
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;
@@ -23,8 +23,8 @@ const SLASH: u8 = 32;
 
 impl Ctx<'_> {
     /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`].
-    /// `inside` holds the domain's labels (the E piece's for a cut cell).
-    pub(super) fn domain_sides(&self, recs: Records<'_>, inside: &[u32]) -> Vec<u8> {
+    /// `labels[i][1]` is the domain's label of leaf `i` (the E piece's for a cut cell).
+    pub(super) fn domain_sides(&self, recs: Records<'_>, labels: &[[u32; 2]]) -> Vec<u8> {
         let mut out = vec![0u8; self.leaves.len()];
         out.par_chunks_mut(CHUNK)
             .enumerate()
@@ -51,9 +51,53 @@ impl Ctx<'_> {
                             let bits = lower << S | e << E | upper << N | w << W;
                             bits | CUT | if slash { SLASH } else { 0 }
                         }
-                        None if inside[i] != 0 => 15,
+                        None if labels[i][1] != 0 => 15,
                         None => 0,
                     };
+                }
+            });
+        out
+    }
+
+    /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
+    /// pieces' sides of every leaf and of the leaves across its E and N sides.
+    pub(super) fn domain_leaves(&self, dsides: &[u8]) -> Vec<u16> {
+        let mut out = vec![0u16; self.leaves.len()];
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(ci, part)| {
+                for (j, o) in part.iter_mut().enumerate() {
+                    let i = ci * CHUNK + j;
+                    let d = dsides[i];
+                    let f = self.flags[i];
+                    let has = |j: u32, side: usize| dsides[j as usize] >> side & 1;
+                    let mut across = 0u8;
+                    if f & BORDER[E] == 0 {
+                        let e = self.east[i];
+                        let lower = has(e, W);
+                        let upper = if f & FINER[E] != 0 {
+                            has(self.north[e as usize], W)
+                        } else {
+                            lower
+                        };
+                        across |= lower | upper << 1;
+                    }
+                    if f & BORDER[N] == 0 {
+                        let n = self.north[i];
+                        // A finer N side: the leaf `n` is its west half, the next its east half.
+                        let (east, west) = if f & FINER[N] != 0 {
+                            (has(n + 1, S), has(n, S))
+                        } else {
+                            (has(n, S), has(n, S))
+                        };
+                        across |= east << 2 | west << 3;
+                    }
+                    *o = LeafDomain {
+                        sides: d & 15,
+                        cut: (d & CUT != 0).then_some(d & SLASH != 0),
+                        across,
+                    }
+                    .pack();
                 }
             });
         out
@@ -62,53 +106,7 @@ impl Ctx<'_> {
     /// What the domain does at leaf `i`, for the emitter.
     #[inline]
     pub(super) fn leaf_domain(&self, i: usize) -> LeafDomain {
-        let d = self.dsides[i];
-        let f = self.flags[i];
-        let has = |j: u32, side: usize| self.dsides[j as usize] >> side & 1;
-        let mut across = 0u8;
-        if f & BORDER[E] == 0 {
-            let e = self.east[i];
-            let lower = has(e, W);
-            let upper = if f & FINER[E] != 0 {
-                has(self.north[e as usize], W)
-            } else {
-                lower
-            };
-            across |= lower | upper << 1;
-        }
-        if f & BORDER[N] == 0 {
-            let n = self.north[i];
-            // A finer N side: the leaf `n` is its west half, the next leaf its east half.
-            let (east, west) = if f & FINER[N] != 0 {
-                (has(n + 1, S), has(n, S))
-            } else {
-                (has(n, S), has(n, S))
-            };
-            across |= east << 2 | west << 3;
-        }
-        LeafDomain {
-            sides: d & 15,
-            cut: (d & CUT != 0).then_some(d & SLASH != 0),
-            across,
-        }
-    }
-}
-
-/// A sink that only counts, for the count pass.
-#[derive(Default)]
-pub(super) struct Count {
-    pub triangles: u32,
-    pub edges: u32,
-}
-
-impl Sink for Count {
-    #[inline]
-    fn tri(&mut self, _: u32, _: u32, _: u32, _: u32) {
-        self.triangles += 1;
-    }
-    #[inline]
-    fn edge(&mut self, _: u32, _: u32, _: u32) {
-        self.edges += 1;
+        LeafDomain::unpack(self.dleaf[i])
     }
 }
 
@@ -116,33 +114,51 @@ impl Mesh {
     /// Drops the vertices no triangle or boundary edge uses, keeping the others' relative
     /// order, and renumbers the indices.
     pub(crate) fn drop_unused_vertices(&mut self) {
-        let words: Vec<AtomicU64> = (0..self.vertices.len().div_ceil(64))
-            .map(|_| AtomicU64::new(0))
+        let nv = self.vertices.len();
+        // Plain stores (no read-modify-write): every writer writes the same value.
+        let used: Vec<AtomicBool> = (0..nv).map(|_| AtomicBool::new(false)).collect();
+        let mark = |vs: &[u32]| {
+            for &v in vs {
+                used[v as usize].store(true, Relaxed);
+            }
+        };
+        self.triangles.par_chunks(CHUNK).for_each(mark);
+        self.boundary_edges.par_chunks(CHUNK).for_each(mark);
+        let counts: Vec<usize> = used
+            .par_chunks(CHUNK)
+            .map(|c| c.iter().filter(|u| u.load(Relaxed)).count())
             .collect();
-        let mark = |v: &u32| {
-            words[*v as usize / 64].fetch_or(1 << (v % 64), Relaxed);
-        };
-        self.triangles.par_iter().for_each(mark);
-        self.boundary_edges.par_iter().for_each(mark);
-        let words: Vec<u64> = words.into_iter().map(AtomicU64::into_inner).collect();
-        let mut base = Vec::with_capacity(words.len());
-        let mut acc = 0u32;
-        for w in &words {
-            base.push(acc);
-            acc += w.count_ones();
+        let kept: usize = counts.iter().sum();
+        if kept == nv {
+            return;
         }
-        let renumber = |v: &mut u32| {
-            let (w, b) = (*v as usize / 64, *v % 64);
-            *v = base[w] + (words[w] & ((1u64 << b) - 1)).count_ones();
-        };
+        let mut base = Vec::with_capacity(counts.len());
+        let mut acc = 0;
+        for c in &counts {
+            base.push(acc);
+            acc += c;
+        }
+        let mut new_index = vec![0u32; nv];
+        let mut vertices = vec![[0u32; 2]; kept];
+        new_index
+            .par_chunks_mut(CHUNK)
+            .zip(used.par_chunks(CHUNK))
+            .zip(self.vertices.par_chunks(CHUNK))
+            .zip(base.par_iter())
+            .zip(split_slices(&mut vertices, &counts))
+            .for_each(|((((ni, us), ps), &b), out)| {
+                let mut k = 0;
+                for ((n, u), p) in ni.iter_mut().zip(us).zip(ps) {
+                    *n = (b + k) as u32;
+                    if u.load(Relaxed) {
+                        out[k] = *p;
+                        k += 1;
+                    }
+                }
+            });
+        let renumber = |v: &mut u32| *v = new_index[*v as usize];
         self.triangles.par_iter_mut().for_each(renumber);
         self.boundary_edges.par_iter_mut().for_each(renumber);
-        self.vertices = self
-            .vertices
-            .par_iter()
-            .enumerate()
-            .filter(|(v, _)| words[v / 64] >> (v % 64) & 1 != 0)
-            .map(|(_, p)| *p)
-            .collect();
+        self.vertices = vertices;
     }
 }
