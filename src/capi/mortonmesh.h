@@ -100,6 +100,14 @@ typedef struct mm_options {
  * Ring `r` has the points `ring_starts[r] .. ring_starts[r + 1]`, and point `k` is
  * `(points[2k], points[2k + 1])`. Rings may be open or closed (last point equal to the first).
  * Offsets must not decrease; the arrays must be as long as the offsets say.
+ *
+ * For example, one 10 × 10 square with a 2 × 2 square hole:
+ * ```c
+ * size_t polygon_starts[] = {0, 2};   // polygon 0: rings 0 and 1
+ * size_t ring_starts[] = {0, 4, 8};   // ring 0: points 0..4, ring 1: points 4..8
+ * int64_t points[] = {0, 0, 10, 0, 10, 10, 0, 10,  4, 4, 6, 4, 6, 6, 4, 6};
+ * mm_rings square = {1, polygon_starts, ring_starts, points};
+ * ```
  */
 typedef struct mm_rings {
   /**
