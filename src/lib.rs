@@ -38,6 +38,12 @@
 //! [`Mesh`] is GenerateMesh and its checker; [`parse_layout`] / [`read_layout`] read and fully
 //! validate input; [`write_mesh`] / [`write_mesh_file`] write Gmsh MSH 4.1, VTU and SVG;
 //! [`board`] generates PCB-like layouts. See `docs/ALGORITHM.md` for how it works.
+//!
+//! For embedding: [`Mesher`] runs the whole pipeline with fixed options on a chosen thread
+//! pool, [`LayoutBuilder`] makes layouts from integer rings without GeoJSON (validated exactly
+//! as GeoJSON is), and [`Mesh::locate`] / [`Mesh::locator`] find the triangle under a point.
+//! The C ABI (`src/capi/mortonmesh.h`, `libmortonmesh.a` / `.so`) and the Python package
+//! (`pip install .`, feature `python`) are thin wrappers around these; see the README.
 #![deny(missing_docs)]
 #![deny(unsafe_code)]
 
