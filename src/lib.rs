@@ -56,8 +56,9 @@ pub use io::{
 };
 pub use key::{Dir, Key, MAX_LEVEL};
 pub use layout::{
-    board, board_for_leaves, parse_geojson, parse_layout, read_layout, validate_layout, Edge,
-    Feature, InputError, InputErrorKind, Layout, Point, Polygon, Site, MAX_COMPONENTS,
+    board, board_for_leaves, import_kicad, parse_geojson, parse_grid, parse_layout, read_layout,
+    validate_layout, Edge, Feature, ImportReport, InputError, InputErrorKind, KicadImport,
+    KicadOptions, LayerReport, Layout, Point, Polygon, Site, MAX_CELLS, MAX_COMPONENTS,
 };
 pub use mesh::MeshStats;
 pub use mesh::{Mesh, BORDER_TAG};

@@ -73,6 +73,25 @@ pub enum InputErrorKind {
     ComponentsIntersect,
     /// One component lies inside another one, not in a hole of it.
     ComponentInside,
+    /// The file is not UTF-8 text (the message has the byte offset of the first bad byte).
+    NotUtf8,
+    /// The text is not a KiCad board file (it does not start with `(kicad_pcb`).
+    NotKicad,
+    /// A KiCad file whose S-expression syntax is broken (the message has the byte offset).
+    SexprMalformed,
+    /// A KiCad layer asked for is not a copper layer of the board (the message lists them).
+    UnknownLayer,
+    /// The board has no Edge.Cuts outline.
+    NoOutline,
+    /// The Edge.Cuts outline is not closed (the message says where the gap is, in mm).
+    OutlineNotClosed,
+    /// A grid pitch that cannot be read (`25um`, `0.025mm`, `25µm` are good).
+    BadGrid,
+    /// The board is too large for the grid (too many cells, or deeper than
+    /// [`crate::MAX_LEVEL`]): use a coarser grid.
+    BoardTooLarge,
+    /// The KiCad import produced a layout that breaks an input rule: a bug in the importer.
+    ImportInvariant,
 }
 
 /// Where in the input something is: a feature, and as far as known its polygon, ring, position
@@ -213,6 +232,23 @@ impl InputError {
         e.inner.site = Some(site.clone());
         e.inner.other = Some(other.clone());
         e
+    }
+
+    /// The error for bytes that are not UTF-8: [`InputErrorKind::NotUtf8`], with the byte
+    /// offset of the first bad byte.
+    ///
+    /// ```
+    /// let bytes = b"{\"a\": \xff}".to_vec();
+    /// let e = mortonmesh::InputError::from_utf8(&String::from_utf8(bytes).unwrap_err());
+    /// assert_eq!(e.kind(), mortonmesh::InputErrorKind::NotUtf8);
+    /// assert!(e.message().contains("byte 6"));
+    /// ```
+    pub fn from_utf8(e: &std::string::FromUtf8Error) -> InputError {
+        let at = e.utf8_error().valid_up_to();
+        InputError::new(
+            InputErrorKind::NotUtf8,
+            format!("the file is not UTF-8 text: invalid byte at byte {at} (0-based)"),
+        )
     }
 
     /// The same error, said to come from `path` (printed as a prefix by `Display`).

@@ -12,9 +12,13 @@ mod error;
 mod generate;
 mod geojson;
 pub(crate) mod geom;
+mod kicad;
 
 pub use check::validate_layout;
 pub use error::{InputError, InputErrorKind, Site};
 pub use generate::{board, board_for_leaves, MAX_COMPONENTS};
 pub use geojson::{parse_geojson, parse_layout, read_layout};
 pub use geom::{Edge, Feature, Layout, Point, Polygon};
+pub use kicad::{
+    import_kicad, parse_grid, ImportReport, KicadImport, KicadOptions, LayerReport, MAX_CELLS,
+};

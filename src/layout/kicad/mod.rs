@@ -1,0 +1,445 @@
+//! KiCad boards (SPEC, "KiCad boards (import)"): a `.kicad_pcb` file (KiCad 4 to 8) and copper
+//! layers become validated layouts, the board outline their mesh domain.
+//!
+//! The parts: [`sexpr`] reads the S-expression, [`board`] the file model (copper items as float
+//! shapes, [`shapes`] the primitives), [`outline`] chains Edge.Cuts into rings, and
+//! [`octilinear`] turns float shapes into octilinear integer polygons that hug them (a
+//! quarter-cell lattice, exact integer booleans, point-by-point repair of touching).
+//!
+//! ```
+//! use mortonmesh::{import_kicad, validate_layout, KicadOptions};
+//!
+//! // A 2 × 1 mm board with one 0.5 mm square pad on net "GND", on a 100 µm grid.
+//! let board = r#"(kicad_pcb (version 20221018)
+//!   (layers (0 "F.Cu" signal) (31 "B.Cu" signal) (44 "Edge.Cuts" user))
+//!   (net 0 "") (net 1 "GND")
+//!   (gr_rect (start 100 100) (end 102 101) (layer "Edge.Cuts") (width 0.1))
+//!   (footprint "R" (layer "F.Cu") (at 100.5 100.5)
+//!     (pad "1" smd rect (at 0 0) (size 0.5 0.5) (layers "F.Cu") (net 1 "GND"))))"#;
+//! let opts = KicadOptions { grid_nm: 100_000, ..KicadOptions::default() };
+//! let import = import_kicad(board, &opts)?;
+//! let (layer, layout) = &import.layers[0];
+//! assert_eq!(layer, "F.Cu");
+//! assert_eq!(layout.size(), 32); // 20 × 10 units
+//! assert_eq!(layout.features()[0].name, "GND");
+//! assert_eq!(layout.features()[0].polygons[0].rings[0], vec![[3, 3], [8, 3], [8, 8], [3, 8]]);
+//! assert_eq!(layout.domain().map(|d| d.len()), Some(1));
+//! validate_layout(layout)?;
+//! println!("{}", import.report);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod board;
+mod octilinear;
+mod outline;
+mod report;
+mod sexpr;
+mod shapes;
+#[cfg(test)]
+mod tests;
+
+use std::collections::BTreeMap;
+
+use super::error::{InputError, InputErrorKind as K};
+use super::geom::{Feature, Layout, Polygon};
+use crate::key::MAX_LEVEL;
+use octilinear::{Cells, Groups, Raster};
+pub use report::{ImportReport, LayerReport};
+
+/// What to import.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct KicadOptions {
+    /// Copper layers, one layout each (`F.Cu`, `B.Cu`, `In1.Cu`, ...). Empty means `F.Cu`.
+    pub layers: Vec<String>,
+    /// The grid pitch in nanometres: one unit of the layout (default 25 000, 25 µm).
+    pub grid_nm: u64,
+    /// Nets to keep (`*` matches any run of characters); empty keeps all. Pads on no net are
+    /// named `REF-PAD` and can be matched by that name.
+    pub nets: Vec<String>,
+}
+
+impl Default for KicadOptions {
+    fn default() -> KicadOptions {
+        KicadOptions {
+            layers: Vec::new(),
+            grid_nm: 25_000,
+            nets: Vec::new(),
+        }
+    }
+}
+
+/// The result of [`import_kicad`]: one validated layout per requested layer (each with the
+/// board outline as its domain), and what the import did.
+#[derive(Clone, Debug)]
+pub struct KicadImport {
+    /// `(layer name, layout)` in the order asked for.
+    pub layers: Vec<(String, Layout)>,
+    /// Counts and decisions, for the summary on stderr (`Display`).
+    pub report: ImportReport,
+}
+
+/// The most lattice cells an import rasterises (the board's width × height in grid units).
+pub const MAX_CELLS: u64 = 1 << 26;
+
+/// Reads a grid pitch: a number and a unit, `nm`, `um` / `µm`, `mm` or `mil`
+/// (`"25um"`, `"0.025mm"`, `"25µm"`), into whole nanometres.
+///
+/// ```
+/// use mortonmesh::parse_grid;
+/// assert_eq!(parse_grid("25um").unwrap(), 25_000);
+/// assert_eq!(parse_grid("0.025mm").unwrap(), 25_000);
+/// assert_eq!(parse_grid("25µm").unwrap(), 25_000);
+/// assert!(parse_grid("25").is_err() && parse_grid("0mm").is_err());
+/// ```
+pub fn parse_grid(s: &str) -> Result<u64, InputError> {
+    let t = s.trim();
+    let bad = |why: &str| InputError::new(K::BadGrid, format!("grid {s:?}: {why}"));
+    let units: [(&str, f64); 6] = [
+        ("nm", 1.0),
+        ("um", 1e3),
+        ("µm", 1e3),
+        ("μm", 1e3),
+        ("mm", 1e6),
+        ("mil", 25_400.0),
+    ];
+    let Some((num, factor)) = units
+        .iter()
+        .find_map(|&(u, f)| t.strip_suffix(u).map(|n| (n.trim(), f)))
+    else {
+        return Err(bad(
+            "give a unit: nm, um (µm), mm or mil, e.g. 25um or 0.025mm",
+        ));
+    };
+    let v: f64 = num.parse().map_err(|_| bad("not a number"))?;
+    let nm = v * factor;
+    if !(nm.is_finite() && nm >= 1.0) {
+        return Err(bad("the pitch must be at least 1 nm"));
+    }
+    if (nm - nm.round()).abs() > 1e-6 * nm.max(1.0) {
+        return Err(bad("the pitch must be a whole number of nanometres"));
+    }
+    if nm > 1e9 {
+        return Err(bad("the pitch must be at most 1 m"));
+    }
+    Ok(nm.round() as u64)
+}
+
+/// `*` globs: `*` matches any run of characters, everything else itself.
+pub(crate) fn glob(pattern: &str, s: &str) -> bool {
+    let p: Vec<char> = pattern.chars().collect();
+    let t: Vec<char> = s.chars().collect();
+    let (mut pi, mut ti) = (0, 0);
+    let (mut star, mut mark) = (None, 0);
+    while ti < t.len() {
+        if pi < p.len() && p[pi] != '*' && p[pi] == t[ti] {
+            pi += 1;
+            ti += 1;
+        } else if pi < p.len() && p[pi] == '*' {
+            star = Some(pi);
+            mark = ti;
+            pi += 1;
+        } else if let Some(sp) = star {
+            pi = sp + 1;
+            mark += 1;
+            ti = mark;
+        } else {
+            return false;
+        }
+    }
+    p[pi..].iter().all(|&c| c == '*')
+}
+
+/// The name of copper on no net that is not a pad.
+pub(crate) const NO_NET: &str = "(no net)";
+
+/// Imports the copper `opts.layers` of a KiCad board file (its text) as layouts on the grid
+/// `opts.grid_nm` (SPEC, "KiCad boards (import)"): origin at the lower-left corner of the
+/// Edge.Cuts bounding box, y up, U the smallest power of two not below the board's width and
+/// height, the outline as the domain, one feature per net, every layout validated.
+///
+/// Errors: [`InputErrorKind::NotKicad`](crate::InputErrorKind::NotKicad),
+/// `SexprMalformed` (with the byte offset), `UnknownLayer` (listing the copper layers),
+/// `NoOutline`, `OutlineNotClosed` (where, in mm), `BadGrid`, `BoardTooLarge`. Never panics.
+pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, InputError> {
+    let root = match sexpr::parse(text) {
+        Ok(r) => r,
+        Err(e) if text.trim_start().starts_with("(kicad_pcb") => {
+            return Err(InputError::new(
+                K::SexprMalformed,
+                format!("malformed KiCad file at byte {}: {}", e.offset, e.what),
+            ))
+        }
+        Err(_) => return Err(not_kicad()),
+    };
+    if root.head() != Some("kicad_pcb") {
+        return Err(not_kicad());
+    }
+    if opts.grid_nm == 0 {
+        return Err(InputError::new(
+            K::BadGrid,
+            "the grid pitch must be at least 1 nm".into(),
+        ));
+    }
+    let pitch = opts.grid_nm as f64 / 1e6;
+    // Chords stay within 1 % of a unit of the true curves.
+    let board = board::read(&root, 0.01 * pitch);
+    let layers: Vec<String> = if opts.layers.is_empty() {
+        vec!["F.Cu".into()]
+    } else {
+        opts.layers.clone()
+    };
+    let mut layer_ids = Vec::new();
+    for l in &layers {
+        match board.copper.iter().position(|c| c == l) {
+            Some(i) => layer_ids.push(i),
+            None => return Err(InputError::new(
+                K::UnknownLayer,
+                format!(
+                    "layer {l:?} is not a copper layer of this board; its copper layers are: {}",
+                    board.copper.join(", ")
+                ),
+            )),
+        }
+    }
+    if board.edges.is_empty() {
+        return Err(InputError::new(
+            K::NoOutline,
+            "the board has no Edge.Cuts outline (lines, arcs, circles, rectangles or polygons \
+             on layer Edge.Cuts)"
+                .into(),
+        ));
+    }
+    let (rings, bbox) = outline::assemble(&board.edges).map_err(|g| {
+        let near = match g.nearest {
+            Some((p, d)) => format!(
+                "; the nearest free end is at ({:.4}, {:.4}) mm, {:.4} mm away",
+                p[0], p[1], d
+            ),
+            None => String::new(),
+        };
+        InputError::new(
+            K::OutlineNotClosed,
+            format!(
+                "the Edge.Cuts outline is not closed: a line or arc ends at ({:.4}, {:.4}) mm \
+                 and no other one starts within {} mm{near}",
+                g.at[0],
+                g.at[1],
+                outline::JOIN_MM
+            ),
+        )
+    })?;
+    let (xmin, ymax) = (bbox[0], bbox[3]);
+    let width = (bbox[2] - bbox[0]) / pitch;
+    let height = (bbox[3] - bbox[1]) / pitch;
+    let cells_w = (width - 1e-6).ceil().max(1.0);
+    let cells_h = (height - 1e-6).ceil().max(1.0);
+    if !(cells_w * cells_h <= MAX_CELLS as f64) {
+        return Err(InputError::new(
+            K::BoardTooLarge,
+            format!(
+                "the board is {width:.0} × {height:.0} grid units, more than {MAX_CELLS} cells: \
+                 use a coarser grid"
+            ),
+        ));
+    }
+    let (w, h) = (cells_w as usize, cells_h as usize);
+    let u = (w.max(h) as u64).next_power_of_two();
+    let size_log2 = u.trailing_zeros();
+    if size_log2 > MAX_LEVEL {
+        return Err(InputError::new(
+            K::BoardTooLarge,
+            format!("the board needs U = {u}, deeper than the deepest level {MAX_LEVEL}"),
+        ));
+    }
+    let to_units = |p: &[f64; 2]| [(p[0] - xmin) / pitch, (ymax - p[1]) / pitch];
+
+    // The domain: the outline's rings filled even-odd (cut-outs are holes).
+    let unit_rings: Vec<Vec<[f64; 2]>> = rings
+        .iter()
+        .map(|r| r.iter().map(to_units).collect())
+        .collect();
+    let mut dgroups = Groups::new(1);
+    let mut draster = Raster::new(w, h);
+    draster.paint(&unit_rings, 0, &mut dgroups, None);
+    let mut dcells = draster.pieces(&mut dgroups);
+    drop(draster);
+    dcells.repair(&mut dgroups, None);
+    let limit = dcells.mask.clone();
+    let domain: Vec<Polygon> = dcells
+        .trace(&mut dgroups)
+        .map_err(invariant)?
+        .into_iter()
+        .map(|(_, rings)| Polygon { rings })
+        .collect();
+    if domain.is_empty() {
+        return Err(InputError::new(
+            K::NoOutline,
+            "the Edge.Cuts outline encloses no cell of the grid: use a finer grid".into(),
+        ));
+    }
+
+    let mut report = ImportReport {
+        version: board.version,
+        grid_nm: opts.grid_nm,
+        board_mm: [bbox[2] - bbox[0], bbox[3] - bbox[1]],
+        board_units: [w as u64, h as u64],
+        size: u,
+        outline_parts: domain.len(),
+        layers: Vec::new(),
+    };
+    let mut out = Vec::new();
+    for (name, &li) in layers.iter().zip(&layer_ids) {
+        let (layout, lr) = import_layer(
+            &board, li, name, opts, &limit, w, h, size_log2, &domain, &to_units,
+        )?;
+        report.layers.push(lr);
+        out.push((name.clone(), layout));
+    }
+    Ok(KicadImport {
+        layers: out,
+        report,
+    })
+}
+
+fn not_kicad() -> InputError {
+    InputError::new(
+        K::NotKicad,
+        "not a KiCad board file: it does not start with `(kicad_pcb`".into(),
+    )
+}
+
+fn invariant(what: String) -> InputError {
+    InputError::new(
+        K::ImportInvariant,
+        format!("KiCad import produced an invalid layout (a bug): {what}"),
+    )
+}
+
+/// True if every point of the shape is an integer point and every edge octilinear: such a
+/// shape is imported exactly.
+fn exact(shape: &[Vec<[f64; 2]>]) -> bool {
+    let int = |v: f64| (v - v.round()).abs() < 1e-6;
+    shape.iter().all(|r| {
+        r.iter().all(|p| int(p[0]) && int(p[1]))
+            && (0..r.len()).all(|k| {
+                let (a, b) = (r[k], r[(k + 1) % r.len()]);
+                let (dx, dy) = ((b[0] - a[0]).round(), (b[1] - a[1]).round());
+                dx == 0.0 || dy == 0.0 || dx.abs() == dy.abs()
+            })
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn import_layer(
+    board: &board::Board,
+    li: usize,
+    name: &str,
+    opts: &KicadOptions,
+    limit: &[u8],
+    w: usize,
+    h: usize,
+    size_log2: u32,
+    domain: &[Polygon],
+    to_units: &dyn Fn(&[f64; 2]) -> [f64; 2],
+) -> Result<(Layout, LayerReport), InputError> {
+    let mut lr = LayerReport {
+        layer: name.to_owned(),
+        ..LayerReport::default()
+    };
+    for (k, n) in &board.skipped {
+        lr.skipped.insert((*k).to_owned(), *n);
+    }
+    let mut ids: BTreeMap<String, u32> = BTreeMap::new();
+    let mut names: Vec<String> = Vec::new();
+    let mut left_out: BTreeMap<&str, ()> = BTreeMap::new();
+    let mut raster = Raster::new(w, h);
+    let mut groups = Groups::new(0);
+    let mut painted: Vec<(u32, &'static str, octilinear::Painted, bool)> = Vec::new();
+    for item in board.items.iter().filter(|i| i.layers.contains(&li)) {
+        let net = if item.net.is_empty() {
+            NO_NET
+        } else {
+            item.net.as_str()
+        };
+        if !opts.nets.is_empty() && !opts.nets.iter().any(|p| glob(p, net)) {
+            lr.left_out_shapes += 1;
+            left_out.insert(net, ());
+            continue;
+        }
+        let id = *ids.entry(net.to_owned()).or_insert_with(|| {
+            names.push(net.to_owned());
+            groups.add()
+        });
+        let mut total = octilinear::Painted::default();
+        let mut is_exact = true;
+        for s in &item.shapes {
+            let us: Vec<Vec<[f64; 2]>> =
+                s.iter().map(|r| r.iter().map(to_units).collect()).collect();
+            is_exact &= exact(&us);
+            let p = raster.paint(&us, id, &mut groups, Some(limit));
+            total.quarters += p.quarters;
+            total.outside += p.outside;
+        }
+        painted.push((id, item.kind, total, is_exact));
+    }
+    lr.left_out_nets = left_out.len();
+    for &(_, kind, p, is_exact) in &painted {
+        *lr.shapes_by_kind.entry(kind.to_owned()).or_default() += 1;
+        if !is_exact {
+            lr.approximated += 1;
+        }
+        if p.quarters == 0 {
+            lr.dropped += 1;
+        } else if p.outside > 0 {
+            lr.clipped += 1;
+        }
+    }
+    for (l, net) in &board.unfilled {
+        if *l == li {
+            lr.unfilled_zones.push(if net.is_empty() {
+                NO_NET.into()
+            } else {
+                net.clone()
+            });
+        }
+    }
+    let mut cells: Cells = raster.pieces(&mut groups);
+    drop(raster);
+    cells.clip(limit);
+    let rep = cells.repair(&mut groups, Some(limit));
+    lr.pinches_filled = rep.filled;
+    lr.pinches_removed = rep.removed;
+    let comps = cells.trace(&mut groups).map_err(invariant)?;
+    // One feature per group of nets; a group of several is a merge, named by its members.
+    let mut members: BTreeMap<u32, Vec<&str>> = BTreeMap::new();
+    for (i, n) in names.iter().enumerate() {
+        members.entry(groups.find(i as u32)).or_default().push(n);
+    }
+    let mut by_group: BTreeMap<u32, Vec<Polygon>> = BTreeMap::new();
+    for (g, rings) in comps {
+        by_group.entry(g).or_default().push(Polygon { rings });
+    }
+    let mut features: Vec<Feature> = Vec::new();
+    for (g, polygons) in by_group {
+        let mut m = members.get(&g).cloned().unwrap_or_default();
+        m.sort_unstable();
+        let fname = m.join("+");
+        if m.len() > 1 {
+            lr.merged.push(fname.clone());
+        }
+        features.push(Feature {
+            name: fname,
+            material: 1,
+            polygons,
+        });
+    }
+    features.sort_by(|a, b| a.name.cmp(&b.name));
+    lr.features = features.len();
+    lr.polygons = features.iter().map(|f| f.polygons.len()).sum();
+    let layout = Layout::new(size_log2, features)
+        .and_then(|l| l.with_domain(domain.to_vec()))
+        .map_err(|e| invariant(e.to_string()))?;
+    lr.edges = layout.edge_count();
+    super::check::validate_layout(&layout).map_err(|e| invariant(e.to_string()))?;
+    Ok((layout, lr))
+}

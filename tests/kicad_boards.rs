@@ -1,0 +1,96 @@
+//! The real KiCad boards of `../shared/boards/kicad/` (AIOC K1, KiCad 6; TinyFPGA BX, KiCad 4)
+//! through the import: it validates, meshes, and its copper matches the same boards converted
+//! by another program (`../shared/boards/*_fcu.geojson`, octagon-circumscribed curves) by
+//! intersection over union. Missing data skips the test with a note, or fails it where
+//! `MORTONMESH_REQUIRE_SHARED=1` (CI).
+
+use std::path::PathBuf;
+
+use mortonmesh::{import_kicad, read_layout, validate_layout, KicadOptions, Layout, Mesh};
+
+fn shared(name: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/boards")).join(name);
+    if p.exists() {
+        return Some(p);
+    }
+    if std::env::var("MORTONMESH_REQUIRE_SHARED").is_ok_and(|v| v == "1") {
+        panic!("{} is missing and MORTONMESH_REQUIRE_SHARED=1", p.display());
+    }
+    println!("SKIPPED: {} is missing", p.display());
+    None
+}
+
+/// Cells `[0, n)²` whose centre lies in the copper (even-odd over all rings), as a bitmap.
+fn raster(layout: &Layout, n: usize) -> Vec<bool> {
+    let mut rows: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for f in layout.features() {
+        for p in &f.polygons {
+            for r in &p.rings {
+                for k in 0..r.len() {
+                    let (a, b) = (r[k], r[(k + 1) % r.len()]);
+                    let (lo, hi) = if a[1] <= b[1] { (a, b) } else { (b, a) };
+                    for j in lo[1].max(0)..hi[1].min(n as i64) {
+                        let y = j as f64 + 0.5;
+                        let x = lo[0] as f64
+                            + (y - lo[1] as f64) * (hi[0] - lo[0]) as f64 / (hi[1] - lo[1]) as f64;
+                        rows[j as usize].push(x);
+                    }
+                }
+            }
+        }
+    }
+    let mut out = vec![false; n * n];
+    for (j, xs) in rows.iter_mut().enumerate() {
+        xs.sort_by(f64::total_cmp);
+        for pair in xs.chunks_exact(2) {
+            let i0 = (pair[0] - 0.5).ceil().max(0.0) as usize;
+            let i1 = ((pair[1] - 0.5).floor() as i64).min(n as i64 - 1);
+            for i in i0 as i64..=i1 {
+                out[j * n + i as usize] ^= true;
+            }
+        }
+    }
+    out
+}
+
+fn iou(a: &Layout, b: &Layout) -> f64 {
+    let n = a.size().max(b.size()) as usize;
+    let (ra, rb) = (raster(a, n), raster(b, n));
+    let inter = ra.iter().zip(&rb).filter(|(x, y)| **x && **y).count();
+    let union = ra.iter().zip(&rb).filter(|(x, y)| **x || **y).count();
+    inter as f64 / union.max(1) as f64
+}
+
+fn check_board(kicad: &str, reference: &str, min_iou: f64) {
+    let (Some(k), Some(r)) = (shared(kicad), shared(reference)) else {
+        return;
+    };
+    let text = std::fs::read_to_string(&k).unwrap();
+    let import = import_kicad(&text, &KicadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    println!("{kicad}:\n{}", import.report);
+    let (layer, layout) = &import.layers[0];
+    assert_eq!(layer, "F.Cu");
+    validate_layout(layout).unwrap();
+    let reference = read_layout(&r).unwrap();
+    assert_eq!(layout.size(), reference.size());
+    let v = iou(layout, &reference);
+    println!("{kicad}: IoU against {} = {v:.4}", r.display());
+    assert!(v >= min_iou, "{kicad}: IoU {v:.4} < {min_iou}");
+    let mesh = Mesh::from_layout(layout).unwrap();
+    mesh.validate(layout).unwrap();
+    assert!(mesh.regions.iter().any(|&g| g != 0));
+}
+
+#[test]
+fn aioc_front_copper_matches_the_reference() {
+    check_board("kicad/k1-aioc.kicad_pcb", "aioc_k1_fcu.geojson", 0.95);
+}
+
+#[test]
+fn tinyfpga_front_copper_matches_the_reference() {
+    check_board(
+        "kicad/TinyFPGA-BX.kicad_pcb",
+        "tinyfpga_bx_fcu.geojson",
+        0.90,
+    );
+}
