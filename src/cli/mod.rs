@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use rayon::prelude::*;
 
 use mortonmesh::{write_file_atomically, write_geojson, Balance, Error, Format};
-use pipeline::{Engine, Failure, Job, Outcome, Phases};
+use pipeline::{output_name, Engine, Failure, Job, KicadArgs, Loaded, Outcome, Phases};
 
 /// The sample board meshed when no arguments are given (see docs/examples).
 const SAMPLE: &str = include_str!("../../docs/examples/aioc_k1_fcu_100um.geojson");
@@ -51,7 +51,9 @@ impl From<BalanceArg> for Balance {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum TreeBalanceArg {
+    /// Edge balance (the book's; the default).
     Edge,
+    /// Edge and corner balance.
     Corner,
     /// The unbalanced quadtree of the polygons.
     None,
@@ -71,12 +73,13 @@ enum FormatArg {
 enum Command {
     /// Mesh one board (-o, several allowed) or a batch (--out-dir).
     Mesh {
-        /// Input GeoJSON files.
-        #[arg(required = true)]
+        /// Input boards: GeoJSON layouts, or KiCad .kicad_pcb files (see --layer, --grid, --net).
+        #[arg(required = true, value_name = "INPUT")]
         inputs: Vec<PathBuf>,
         /// Output file; the format comes from the extension (.msh, .vtu, .svg). Default: the
-        /// input with .msh. Only with a single input.
-        #[arg(short, long = "output")]
+        /// input with .msh. Only with a single input. With several KiCad layers, each layer's
+        /// file is named FILE-LAYER.ext.
+        #[arg(short, long = "output", value_name = "FILE")]
         outputs: Vec<PathBuf>,
         /// Write MSH files in binary.
         #[arg(long)]
@@ -85,13 +88,15 @@ enum Command {
         #[arg(long)]
         ascii_vtu: bool,
         /// Batch mode: write each input's outputs into this directory.
-        #[arg(long)]
+        #[arg(long, value_name = "DIR")]
         out_dir: Option<PathBuf>,
         /// Formats to write in batch mode (repeatable; default msh).
         #[arg(long = "format", value_enum)]
         formats: Vec<FormatArg>,
+        /// 2:1 balance of the quadtree before meshing.
         #[arg(long, value_enum, default_value = "edge")]
         balance: BalanceArg,
+        /// Which quadtree does the work: the linear Morton-code tree, or the textbook pointer tree.
         #[arg(long, value_enum, default_value = "linear")]
         engine: Engine,
         /// Worker threads (default: all cores).
@@ -100,51 +105,92 @@ enum Command {
         /// No summary lines, no progress.
         #[arg(long, short)]
         quiet: bool,
+        #[command(flatten)]
+        kicad: KicadArgs,
+    },
+    /// Convert a KiCad board's copper layers to GeoJSON layouts (the board outline as domain).
+    Import {
+        /// The KiCad board (.kicad_pcb, KiCad 4 to 8).
+        #[arg(value_name = "BOARD")]
+        input: PathBuf,
+        /// Output GeoJSON file (default: the board with .geojson). With several layers, each
+        /// layer's file is named FILE-LAYER.geojson.
+        #[arg(short, long = "output", value_name = "FILE")]
+        output: Option<PathBuf>,
+        /// No import summary.
+        #[arg(long, short)]
+        quiet: bool,
+        #[command(flatten)]
+        kicad: KicadArgs,
     },
     /// Validate inputs only: print OK with counts, or the errors.
     Check {
-        #[arg(required = true)]
+        /// Input boards: GeoJSON layouts, or KiCad .kicad_pcb files.
+        #[arg(required = true, value_name = "INPUT")]
         inputs: Vec<PathBuf>,
+        #[command(flatten)]
+        kicad: KicadArgs,
     },
     /// Write the leaves, one `x y level` line each in Morton order (x, y: lower-left corner in
     /// grid units; side = size >> level).
     Tree {
+        /// Input board: a GeoJSON layout, or a KiCad .kicad_pcb file.
+        #[arg(value_name = "INPUT")]
         input: PathBuf,
+        /// 2:1 balance of the tree written, or none.
         #[arg(long, value_enum, default_value = "edge")]
         balance: TreeBalanceArg,
+        /// Which quadtree does the work.
         #[arg(long, value_enum, default_value = "linear")]
         engine: Engine,
-        #[arg(short, long = "output")]
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output text file. With several KiCad layers, each layer's file is FILE-LAYER.ext.
+        #[arg(short, long = "output", value_name = "FILE")]
         output: PathBuf,
+        #[command(flatten)]
+        kicad: KicadArgs,
     },
     /// Time parse, validate, build, balance and mesh (medians over --repeat runs).
     Bench {
+        /// Input board: a GeoJSON layout, or a KiCad .kicad_pcb file (one --layer).
+        #[arg(value_name = "INPUT")]
         input: PathBuf,
+        /// Which quadtree does the work.
         #[arg(long, value_enum, default_value = "linear")]
         engine: Engine,
+        /// 2:1 balance of the quadtree before meshing.
         #[arg(long, value_enum, default_value = "edge")]
         balance: BalanceArg,
+        /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Runs to take the medians over.
         #[arg(long, default_value_t = 3)]
         repeat: usize,
         /// Also time writing binary MSH to this file (reported apart from the total).
-        #[arg(long)]
+        #[arg(long, value_name = "FILE")]
         write: Option<PathBuf>,
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        kicad: KicadArgs,
     },
     /// Generate a PCB-like board (pads, vias, traces, pours with holes) as GeoJSON.
     GenBoard {
         /// D: the domain is [0, 2^D]².
         #[arg(long)]
         size_log2: u32,
+        /// Number of components (pads, vias, traces, pours).
         #[arg(long)]
         components: usize,
+        /// Random seed (the same seed gives the same board).
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        #[arg(short, long = "output")]
+        /// Output GeoJSON file.
+        #[arg(short, long = "output", value_name = "FILE")]
         output: PathBuf,
     },
 }
@@ -171,6 +217,7 @@ pub fn main() -> i32 {
             engine,
             threads,
             quiet,
+            kicad,
         }) => {
             if let Err(code) = set_threads(threads) {
                 return code;
@@ -191,8 +238,11 @@ pub fn main() -> i32 {
                         &dir,
                         &formats,
                         style,
-                        balance.into(),
-                        engine,
+                        Job {
+                            balance: balance.into(),
+                            engine,
+                        },
+                        &kicad,
                         quiet,
                     )
                 }
@@ -209,17 +259,34 @@ pub fn main() -> i32 {
                     } else {
                         outputs
                     };
-                    run_single(input, &outputs, style, balance.into(), engine, quiet)
+                    let job = Job {
+                        balance: balance.into(),
+                        engine,
+                    };
+                    run_single(input, &outputs, style, job, &kicad, quiet)
                 }
             }
         }
-        Some(Command::Check { inputs }) => run_check(&inputs),
+        Some(Command::Import {
+            input,
+            output,
+            quiet,
+            kicad,
+        }) => run_import(&input, output, &kicad, quiet),
+        Some(Command::Check { inputs, kicad }) => run_check(&inputs, &kicad),
         Some(Command::Tree {
             input,
             balance,
             engine,
+            threads,
             output,
-        }) => run_tree(&input, balance, engine, &output),
+            kicad,
+        }) => {
+            if let Err(code) = set_threads(threads) {
+                return code;
+            }
+            run_tree(&input, balance, engine, &output, &kicad)
+        }
         Some(Command::Bench {
             input,
             engine,
@@ -228,11 +295,16 @@ pub fn main() -> i32 {
             repeat,
             write,
             json,
+            kicad,
         }) => {
             if let Err(code) = set_threads(threads) {
                 return code;
             }
-            run_bench(&input, engine, balance.into(), repeat.max(1), write, json)
+            let job = Job {
+                balance: balance.into(),
+                engine,
+            };
+            run_bench(&input, job, repeat.max(1), write, json, &kicad)
         }
         Some(Command::GenBoard {
             size_log2,
@@ -321,12 +393,29 @@ fn spinner(show: bool) -> Option<indicatif::ProgressBar> {
     Some(pb)
 }
 
+/// Reads an input (GeoJSON or KiCad), printing the import summary unless `quiet`.
+fn load(input: &Path, kicad: &KicadArgs, quiet: bool) -> Result<Vec<Loaded>, Failure> {
+    let (loaded, summary) = pipeline::load_all(input, kicad)?;
+    if let (Some(s), false) = (summary, quiet) {
+        eprintln!("{}: {s}", input.display());
+    }
+    Ok(loaded)
+}
+
+/// The name a board's layer is reported under: `board.kicad_pcb [F.Cu]`.
+fn label(input: &Path, l: &Loaded) -> String {
+    match &l.layer {
+        Some(layer) => format!("{} [{layer}]", input.display()),
+        None => input.display().to_string(),
+    }
+}
+
 fn run_single(
     input: &Path,
     outputs: &[PathBuf],
     style: OutputStyle,
-    balance: Balance,
-    engine: Engine,
+    job: Job,
+    kicad: &KicadArgs,
     quiet: bool,
 ) -> i32 {
     let mut targets = Vec::new();
@@ -336,26 +425,69 @@ fn run_single(
             Err(e) => return report(o, &Failure::Usage(e)),
         }
     }
-    let job = Job { balance, engine };
     // A board of about a million leaves or more is a few hundred kilobytes of GeoJSON.
     let progress = spinner(!quiet && std::fs::metadata(input).is_ok_and(|m| m.len() > 256 << 10));
-    match job.run_file(input, &targets, progress.as_ref()) {
-        Ok(o) => {
-            if let Some(p) = progress {
-                p.finish_and_clear();
-            }
-            if !quiet {
-                eprintln!("{}", o.summary(&input.display().to_string()));
-            }
-            0
-        }
+    let loaded = match load(input, kicad, quiet) {
+        Ok(l) => l,
         Err(f) => {
             if let Some(p) = progress {
                 p.finish_and_clear();
             }
-            report(input, &f)
+            return report(input, &f);
+        }
+    };
+    let many = loaded.len() > 1;
+    for l in &loaded {
+        let t: Vec<(PathBuf, Format)> = targets
+            .iter()
+            .map(|(p, f)| (output_name(p, l.layer.as_deref(), many), *f))
+            .collect();
+        match job.run_loaded(l, &t, progress.as_ref()) {
+            Ok(o) => {
+                if let Some(p) = &progress {
+                    p.finish_and_clear();
+                }
+                if !quiet {
+                    eprintln!("{}", o.summary(&label(input, l)));
+                }
+            }
+            Err(f) => {
+                if let Some(p) = &progress {
+                    p.finish_and_clear();
+                }
+                return report(input, &f);
+            }
         }
     }
+    0
+}
+
+fn run_import(input: &Path, output: Option<PathBuf>, kicad: &KicadArgs, quiet: bool) -> i32 {
+    if !pipeline::is_kicad(input) {
+        return usage("import reads KiCad boards (.kicad_pcb)");
+    }
+    let loaded = match load(input, kicad, quiet) {
+        Ok(l) => l,
+        Err(f) => return report(input, &f),
+    };
+    let base = output.unwrap_or_else(|| input.with_extension("geojson"));
+    let many = loaded.len() > 1;
+    for l in &loaded {
+        let out = output_name(&base, l.layer.as_deref(), many);
+        if let Err(e) = write_file_atomically(&out, |w| write_geojson(&l.layout, w)) {
+            return report(&out, &Failure::Io(e));
+        }
+        if !quiet {
+            eprintln!(
+                "{}: {} features, {} edges, U = {}",
+                out.display(),
+                l.layout.features().len(),
+                l.layout.edge_count(),
+                l.layout.size()
+            );
+        }
+    }
+    0
 }
 
 fn run_sample() -> i32 {
@@ -380,20 +512,20 @@ fn run_sample() -> i32 {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_batch(
     inputs: &[PathBuf],
     dir: &Path,
     formats: &[FormatArg],
     style: OutputStyle,
-    balance: Balance,
-    engine: Engine,
+    job: Job,
+    kicad: &KicadArgs,
     quiet: bool,
 ) -> i32 {
     if let Err(e) = std::fs::create_dir_all(dir) {
         eprintln!("{}: {e}", dir.display());
         return 1;
     }
-    let job = Job { balance, engine };
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let pb = indicatif::ProgressBar::new(inputs.len() as u64);
         pb.set_style(
@@ -403,18 +535,33 @@ fn run_batch(
         pb
     });
     let started = Instant::now();
-    let results: Vec<Result<Outcome, Failure>> = inputs
+    // Per input: its rows (name, result) and the import summary.
+    type Rows = (Vec<(String, Result<Outcome, Failure>)>, Option<String>);
+    let results: Vec<Rows> = inputs
         .par_iter()
         .map(|input| {
             let stem = input.file_stem().unwrap_or(input.as_os_str());
-            let targets: Vec<(PathBuf, Format)> = formats
-                .iter()
-                .map(|&f| {
-                    let f = style.format(f);
-                    (dir.join(stem).with_extension(f.extension()), f)
-                })
-                .collect();
-            let r = job.run_file(input, &targets, None);
+            let r = match pipeline::load_all(input, kicad) {
+                Err(f) => (vec![(input.display().to_string(), Err(f))], None),
+                Ok((loaded, summary)) => {
+                    let many = loaded.len() > 1;
+                    let rows = loaded
+                        .iter()
+                        .map(|l| {
+                            let targets: Vec<(PathBuf, Format)> = formats
+                                .iter()
+                                .map(|&f| {
+                                    let f = style.format(f);
+                                    let base = dir.join(stem).with_extension(f.extension());
+                                    (output_name(&base, l.layer.as_deref(), many), f)
+                                })
+                                .collect();
+                            (label(input, l), job.run_loaded(l, &targets, None))
+                        })
+                        .collect();
+                    (rows, summary)
+                }
+            };
             if let Some(b) = &bar {
                 b.inc(1);
             }
@@ -425,28 +572,29 @@ fn run_batch(
         b.finish_and_clear();
     }
     let mut worst = 0;
-    for (input, r) in inputs.iter().zip(&results) {
-        match r {
-            Ok(o) if !quiet => eprintln!("{}", o.summary(&input.display().to_string())),
-            Ok(_) => {}
-            Err(f) => worst = worst.max(report(input, f)),
+    for (input, (rows, summary)) in inputs.iter().zip(&results) {
+        if let (Some(s), false) = (summary, quiet) {
+            eprintln!("{}: {s}", input.display());
+        }
+        for (name, r) in rows {
+            match r {
+                Ok(o) if !quiet => eprintln!("{}", o.summary(name)),
+                Ok(_) => {}
+                Err(f) => worst = worst.max(report(input, f)),
+            }
         }
     }
     if !quiet {
-        let w = inputs
-            .iter()
-            .map(|p| p.display().to_string().len())
-            .max()
-            .unwrap_or(4)
-            .max(4);
+        let rows: Vec<&(String, Result<Outcome, Failure>)> =
+            results.iter().flat_map(|(r, _)| r.iter()).collect();
+        let w = rows.iter().map(|(n, _)| n.len()).max().unwrap_or(4).max(4);
         let mut out = std::io::stdout().lock();
         let _ = writeln!(
             out,
             "{:w$}  {:>6}  {:>10}  {:>11}  {:>8}",
             "file", "status", "leaves", "triangles", "seconds"
         );
-        for (input, r) in inputs.iter().zip(&results) {
-            let name = input.display().to_string();
+        for (name, r) in &rows {
             let _ = match r {
                 Ok(o) => writeln!(
                     out,
@@ -459,33 +607,36 @@ fn run_batch(
                 Err(f) => writeln!(out, "{name:w$}  {:>6}", f.short()),
             };
         }
-        let ok = results.iter().filter(|r| r.is_ok()).count();
+        let ok = rows.iter().filter(|(_, r)| r.is_ok()).count();
         let _ = writeln!(
             out,
             "{ok} of {} boards meshed in {:.3} s",
-            results.len(),
+            rows.len(),
             started.elapsed().as_secs_f64()
         );
     }
     worst
 }
 
-fn run_check(inputs: &[PathBuf]) -> i32 {
+fn run_check(inputs: &[PathBuf], kicad: &KicadArgs) -> i32 {
     let mut worst = 0;
     for input in inputs {
         let t = Instant::now();
-        match pipeline::load(input) {
-            Ok((layout, _)) => {
-                let polygons: usize = layout.features().iter().map(|f| f.polygons.len()).sum();
-                println!(
-                    "{}: OK: {} features, {} polygons, {} edges, U = {} ({:.3} s)",
-                    input.display(),
-                    layout.features().len(),
-                    polygons,
-                    layout.edge_count(),
-                    layout.size(),
-                    t.elapsed().as_secs_f64()
-                );
+        match load(input, kicad, false) {
+            Ok(loaded) => {
+                for l in &loaded {
+                    let layout = &l.layout;
+                    let polygons: usize = layout.features().iter().map(|f| f.polygons.len()).sum();
+                    println!(
+                        "{}: OK: {} features, {} polygons, {} edges, U = {} ({:.3} s)",
+                        label(input, l),
+                        layout.features().len(),
+                        polygons,
+                        layout.edge_count(),
+                        layout.size(),
+                        t.elapsed().as_secs_f64()
+                    );
+                }
             }
             Err(f) => worst = worst.max(report(input, &f)),
         }
@@ -493,20 +644,44 @@ fn run_check(inputs: &[PathBuf]) -> i32 {
     worst
 }
 
-fn run_tree(input: &Path, balance: TreeBalanceArg, engine: Engine, output: &Path) -> i32 {
-    let layout = match pipeline::load(input) {
-        Ok((l, _)) => l,
+fn run_tree(
+    input: &Path,
+    balance: TreeBalanceArg,
+    engine: Engine,
+    output: &Path,
+    kicad: &KicadArgs,
+) -> i32 {
+    let loaded = match load(input, kicad, false) {
+        Ok(l) => l,
         Err(f) => return report(input, &f),
     };
+    let many = loaded.len() > 1;
+    for l in &loaded {
+        let out = output_name(output, l.layer.as_deref(), many);
+        let code = write_tree(input, &l.layout, balance, engine, &out);
+        if code != 0 {
+            return code;
+        }
+    }
+    0
+}
+
+fn write_tree(
+    input: &Path,
+    layout: &mortonmesh::Layout,
+    balance: TreeBalanceArg,
+    engine: Engine,
+    output: &Path,
+) -> i32 {
     let balance = match balance {
         TreeBalanceArg::Edge => Some(Balance::Edge),
         TreeBalanceArg::Corner => Some(Balance::Corner),
         TreeBalanceArg::None => None,
     };
-    if let Err(f) = pipeline::check_size(&layout) {
+    if let Err(f) = pipeline::check_size(layout) {
         return report(input, &f);
     }
-    let leaves = pipeline::leaves(&layout, engine, balance);
+    let leaves = pipeline::leaves(layout, engine, balance);
     let shift = mortonmesh::MAX_LEVEL - layout.size_log2();
     let written = write_file_atomically(output, |w| {
         let mut line = String::with_capacity(32);
@@ -532,31 +707,47 @@ fn run_tree(input: &Path, balance: TreeBalanceArg, engine: Engine, output: &Path
 
 fn run_bench(
     input: &Path,
-    engine: Engine,
-    balance: Balance,
+    job: Job,
     repeat: usize,
     write: Option<PathBuf>,
     json: bool,
+    kicad: &KicadArgs,
 ) -> i32 {
-    let text = match std::fs::read_to_string(input) {
+    let text = match pipeline::read_text(input) {
         Ok(t) => t,
-        Err(e) => return report(input, &Failure::Read(e)),
+        Err(f) => return report(input, &f),
     };
-    let job = Job { balance, engine };
+    let kicad_file = pipeline::is_kicad(input);
+    if kicad_file && kicad.layers.len() > 1 {
+        return usage("bench times one layer: give a single --layer");
+    }
     let mut runs: Vec<Outcome> = Vec::with_capacity(repeat);
     for _ in 0..repeat {
         let targets: Vec<(PathBuf, Format)> = write
             .iter()
             .map(|p| (p.clone(), Format::MshBinary))
             .collect();
-        match job.run_text(&text, &targets, None) {
+        let r = if kicad_file {
+            pipeline::load_text_as(&text, true, kicad, Instant::now()).and_then(|(l, _)| {
+                match l.first() {
+                    Some(l) => job.run_loaded(l, &targets, None),
+                    None => Err(Failure::Internal(Error::Write {
+                        kind: std::io::ErrorKind::Other,
+                        message: "the import gave no layer".into(),
+                    })),
+                }
+            })
+        } else {
+            job.run_text(&text, &targets, None)
+        };
+        match r {
             Ok(o) => runs.push(o),
             Err(f) => return report(input, &f),
         }
     }
     let med = Phases::median(runs.iter().map(|o| &o.phases));
     let last = &runs[runs.len() - 1];
-    let report = pipeline::BenchReport::new(engine, repeat, last, &med, text.len());
+    let report = pipeline::BenchReport::new(job.engine, repeat, last, &med, text.len());
     if json {
         match serde_json::to_string(&report) {
             Ok(s) => println!("{s}"),

@@ -9,8 +9,8 @@ use serde::Serialize;
 
 use mortonmesh::pointer::PointerTree;
 use mortonmesh::{
-    parse_geojson, validate_layout, write_mesh_file, Balance, Error, Format, InputError, Key,
-    Layout, LinearTree, Mesh,
+    import_kicad, parse_geojson, parse_grid, validate_layout, write_mesh_file, Balance, Error,
+    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh,
 };
 
 /// Which quadtree does the work.
@@ -169,13 +169,110 @@ impl Outcome {
     }
 }
 
-/// Reads and validates an input file; returns the layout and the parse / validate seconds.
-pub fn load(path: &Path) -> Result<(Layout, [f64; 2]), Failure> {
+/// How to read `.kicad_pcb` inputs (ignored for GeoJSON ones).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct KicadArgs {
+    /// KiCad inputs: copper layer to import (repeatable: one output per layer, named
+    /// BOARD-LAYER.ext when there are several). Default: F.Cu.
+    #[arg(long = "layer", value_name = "LAYER")]
+    pub layers: Vec<String>,
+    /// KiCad inputs: grid pitch, one layout unit (25um, 0.025mm, 25µm; default 25um).
+    #[arg(long, value_name = "PITCH", default_value = "25um")]
+    pub grid: String,
+    /// KiCad inputs: keep only these nets' copper (repeatable; `*` matches any characters).
+    /// The other copper is left out, and the summary says how much.
+    #[arg(long = "net", value_name = "NAME")]
+    pub nets: Vec<String>,
+}
+
+impl KicadArgs {
+    /// The library's options, or a bad-grid failure.
+    pub fn options(&self) -> Result<KicadOptions, Failure> {
+        Ok(KicadOptions {
+            layers: self.layers.clone(),
+            grid_nm: parse_grid(&self.grid).map_err(Failure::Input)?,
+            nets: self.nets.clone(),
+        })
+    }
+}
+
+/// True for `.kicad_pcb` files (by extension).
+pub fn is_kicad(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("kicad_pcb"))
+}
+
+/// `dir/stem.ext`, or `dir/stem-LAYER.ext` when an input yields several layers.
+pub fn output_name(base: &Path, layer: Option<&str>, many: bool) -> PathBuf {
+    match layer {
+        Some(l) if many => {
+            let stem = base.file_stem().unwrap_or_default().to_string_lossy();
+            let name = match base.extension() {
+                Some(e) => format!("{stem}-{l}.{}", e.to_string_lossy()),
+                None => format!("{stem}-{l}"),
+            };
+            base.with_file_name(name)
+        }
+        _ => base.to_path_buf(),
+    }
+}
+
+/// One layout read from an input: its KiCad layer (if any), and parse / validate seconds.
+pub struct Loaded {
+    pub layer: Option<String>,
+    pub layout: Layout,
+    pub secs: [f64; 2],
+}
+
+/// Reads a file as UTF-8 text: not UTF-8 is bad input (with the byte offset), not an I/O
+/// failure.
+pub fn read_text(path: &Path) -> Result<String, Failure> {
+    let bytes = std::fs::read(path).map_err(Failure::Read)?;
+    String::from_utf8(bytes).map_err(|e| Failure::Input(InputError::from_utf8(&e)))
+}
+
+/// Reads and validates an input file, GeoJSON or KiCad (by extension): one layout per layer,
+/// and the KiCad import summary (`None` for GeoJSON).
+pub fn load_all(path: &Path, kicad: &KicadArgs) -> Result<(Vec<Loaded>, Option<String>), Failure> {
     let t = Instant::now();
-    let text = std::fs::read_to_string(path).map_err(Failure::Read)?;
-    let (layout, mut secs) = load_text(&text)?;
+    let text = read_text(path)?;
+    load_text_as(&text, is_kicad(path), kicad, t)
+}
+
+/// [`load_all`] on text already read (`t`: when reading started).
+pub fn load_text_as(
+    text: &str,
+    kicad_file: bool,
+    kicad: &KicadArgs,
+    t: Instant,
+) -> Result<(Vec<Loaded>, Option<String>), Failure> {
+    if kicad_file {
+        let opts = kicad.options()?;
+        let import = import_kicad(text, &opts).map_err(Failure::Input)?;
+        // The import validates each layout; all of it counts as parsing.
+        let secs = [t.elapsed().as_secs_f64(), 0.0];
+        let summary = import.report.to_string();
+        let loaded = import
+            .layers
+            .into_iter()
+            .map(|(l, layout)| Loaded {
+                layer: Some(l),
+                layout,
+                secs,
+            })
+            .collect();
+        return Ok((loaded, Some(summary)));
+    }
+    let (layout, mut secs) = load_text(text)?;
     secs[0] = t.elapsed().as_secs_f64() - secs[1]; // reading counts as parsing
-    Ok((layout, secs))
+    Ok((
+        vec![Loaded {
+            layer: None,
+            layout,
+            secs,
+        }],
+        None,
+    ))
 }
 
 fn load_text(text: &str) -> Result<(Layout, [f64; 2]), Failure> {
@@ -227,19 +324,14 @@ pub struct Job {
 }
 
 impl Job {
-    pub fn run_file(
+    /// Meshes a layout already read and validated (`secs`: its parse / validate seconds).
+    pub fn run_loaded(
         &self,
-        path: &Path,
+        loaded: &Loaded,
         targets: &[(PathBuf, Format)],
         spinner: Option<&indicatif::ProgressBar>,
     ) -> Result<Outcome, Failure> {
-        let t = Instant::now();
-        let text = std::fs::read_to_string(path).map_err(Failure::Read)?;
-        let read = t.elapsed().as_secs_f64();
-        let mut o = self.run_text(&text, targets, spinner)?;
-        o.phases.parse += read;
-        o.phases = o.phases.finish();
-        Ok(o)
+        self.run_layout(&loaded.layout, loaded.secs, targets, spinner)
     }
 
     pub fn run_text(
@@ -254,8 +346,23 @@ impl Job {
             }
         };
         say("parsing and validating");
-        let (layout, [parse, validate]) = load_text(text)?;
-        check_size(&layout)?;
+        let (layout, secs) = load_text(text)?;
+        self.run_layout(&layout, secs, targets, spinner)
+    }
+
+    fn run_layout(
+        &self,
+        layout: &Layout,
+        [parse, validate]: [f64; 2],
+        targets: &[(PathBuf, Format)],
+        spinner: Option<&indicatif::ProgressBar>,
+    ) -> Result<Outcome, Failure> {
+        let say = |m: &'static str| {
+            if let Some(s) = spinner {
+                s.set_message(m);
+            }
+        };
+        check_size(layout)?;
         let mut p = Phases {
             parse,
             validate,
@@ -270,29 +377,27 @@ impl Job {
             Engine::Linear => {
                 say("building the quadtree");
                 let mut tree = LinearTree::root(0).map_err(Failure::Internal)?;
-                timed(&mut p.build, &mut || {
-                    tree = LinearTree::from_layout(&layout)
-                });
+                timed(&mut p.build, &mut || tree = LinearTree::from_layout(layout));
                 let unbalanced = tree.len();
                 say("balancing");
                 timed(&mut p.balance, &mut || tree = tree.balance(self.balance));
                 say("meshing");
                 let mut mesh = Ok(Mesh::default());
-                timed(&mut p.mesh, &mut || mesh = Mesh::from_tree(&layout, &tree));
+                timed(&mut p.mesh, &mut || mesh = Mesh::from_tree(layout, &tree));
                 (unbalanced, tree.len(), mesh.map_err(Failure::Internal)?)
             }
             Engine::Pointer => {
                 say("building the quadtree");
                 let mut tree = PointerTree::from_points(0, &[]).map_err(Failure::Internal)?;
                 timed(&mut p.build, &mut || {
-                    tree = PointerTree::from_layout(&layout)
+                    tree = PointerTree::from_layout(layout)
                 });
                 let unbalanced = tree.leaf_ids().len();
                 say("balancing");
                 timed(&mut p.balance, &mut || tree.balance(self.balance));
                 say("meshing");
                 let mut mesh = Mesh::default();
-                timed(&mut p.mesh, &mut || mesh = tree.mesh(&layout));
+                timed(&mut p.mesh, &mut || mesh = tree.mesh(layout));
                 (unbalanced, tree.leaf_ids().len(), mesh)
             }
         };
@@ -301,7 +406,7 @@ impl Job {
             say("writing");
             let t = Instant::now();
             for (path, f) in targets {
-                write_mesh_file(path, &mesh, &layout, *f).map_err(|e| match e {
+                write_mesh_file(path, &mesh, layout, *f).map_err(|e| match e {
                     Error::UnknownFormat { .. } | Error::FormatLimit { .. } => Failure::Usage(e),
                     e => Failure::Io(e),
                 })?;

@@ -192,13 +192,15 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
     for l in &layers {
         match board.copper.iter().position(|c| c == l) {
             Some(i) => layer_ids.push(i),
-            None => return Err(InputError::new(
-                K::UnknownLayer,
-                format!(
+            None => {
+                return Err(InputError::new(
+                    K::UnknownLayer,
+                    format!(
                     "layer {l:?} is not a copper layer of this board; its copper layers are: {}",
                     board.copper.join(", ")
                 ),
-            )),
+                ))
+            }
         }
     }
     if board.edges.is_empty() {
@@ -233,7 +235,8 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
     let height = (bbox[3] - bbox[1]) / pitch;
     let cells_w = (width - 1e-6).ceil().max(1.0);
     let cells_h = (height - 1e-6).ceil().max(1.0);
-    if !(cells_w * cells_h <= MAX_CELLS as f64) {
+    let cells = cells_w * cells_h;
+    if cells.is_nan() || cells > MAX_CELLS as f64 {
         return Err(InputError::new(
             K::BoardTooLarge,
             format!(
@@ -315,18 +318,31 @@ fn invariant(what: String) -> InputError {
     )
 }
 
-/// True if every point of the shape is an integer point and every edge octilinear: such a
-/// shape is imported exactly.
-fn exact(shape: &[Vec<[f64; 2]>]) -> bool {
-    let int = |v: f64| (v - v.round()).abs() < 1e-6;
-    shape.iter().all(|r| {
-        r.iter().all(|p| int(p[0]) && int(p[1]))
-            && (0..r.len()).all(|k| {
-                let (a, b) = (r[k], r[(k + 1) % r.len()]);
-                let (dx, dy) = ((b[0] - a[0]).round(), (b[1] - a[1]).round());
-                dx == 0.0 || dy == 0.0 || dx.abs() == dy.abs()
-            })
-    })
+/// How a shape comes through: exactly (octilinear with integer corners), rounded
+/// (octilinear, corners off the grid) or as a staircase (curves, other angles).
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Fidelity {
+    Exact,
+    Rounded,
+    Staircase,
+}
+
+fn fidelity(shape: &[Vec<[f64; 2]>]) -> Fidelity {
+    let eps = 1e-6;
+    let mut f = Fidelity::Exact;
+    for r in shape {
+        for k in 0..r.len() {
+            let (a, b) = (r[k], r[(k + 1) % r.len()]);
+            let (dx, dy) = ((b[0] - a[0]).abs(), (b[1] - a[1]).abs());
+            if !(dx < eps || dy < eps || (dx - dy).abs() < eps) {
+                return Fidelity::Staircase;
+            }
+            if (a[0] - a[0].round()).abs() > eps || (a[1] - a[1].round()).abs() > eps {
+                f = Fidelity::Rounded;
+            }
+        }
+    }
+    f
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -354,7 +370,7 @@ fn import_layer(
     let mut left_out: BTreeMap<&str, ()> = BTreeMap::new();
     let mut raster = Raster::new(w, h);
     let mut groups = Groups::new(0);
-    let mut painted: Vec<(u32, &'static str, octilinear::Painted, bool)> = Vec::new();
+    let mut painted: Vec<(&'static str, octilinear::Painted, Fidelity)> = Vec::new();
     for item in board.items.iter().filter(|i| i.layers.contains(&li)) {
         let net = if item.net.is_empty() {
             NO_NET
@@ -371,22 +387,24 @@ fn import_layer(
             groups.add()
         });
         let mut total = octilinear::Painted::default();
-        let mut is_exact = true;
+        let mut how = Fidelity::Exact;
         for s in &item.shapes {
             let us: Vec<Vec<[f64; 2]>> =
                 s.iter().map(|r| r.iter().map(to_units).collect()).collect();
-            is_exact &= exact(&us);
+            how = how.max(fidelity(&us));
             let p = raster.paint(&us, id, &mut groups, Some(limit));
             total.quarters += p.quarters;
             total.outside += p.outside;
         }
-        painted.push((id, item.kind, total, is_exact));
+        painted.push((item.kind, total, how));
     }
     lr.left_out_nets = left_out.len();
-    for &(_, kind, p, is_exact) in &painted {
+    for &(kind, p, how) in &painted {
         *lr.shapes_by_kind.entry(kind.to_owned()).or_default() += 1;
-        if !is_exact {
-            lr.approximated += 1;
+        match how {
+            Fidelity::Exact => {}
+            Fidelity::Rounded => lr.rounded += 1,
+            Fidelity::Staircase => lr.approximated += 1,
         }
         if p.quarters == 0 {
             lr.dropped += 1;

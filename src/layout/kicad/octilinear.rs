@@ -273,6 +273,9 @@ impl Raster {
     }
 }
 
+/// A traced component: its net group and rings (outer first, then holes).
+pub(crate) type Component = (u32, Vec<Vec<[i64; 2]>>);
+
 /// One piece per cell: its mask (see [`normalize`]) and net group.
 #[derive(Clone, Debug)]
 pub(crate) struct Cells {
@@ -443,10 +446,7 @@ impl Cells {
 
     /// The boundary rings, per component: `(group, outer ring, holes)`, rings open, with
     /// collinear vertices merged. Needs a repaired lattice (else an error says where).
-    pub(crate) fn trace(
-        &self,
-        groups: &mut Groups,
-    ) -> Result<Vec<(u32, Vec<Vec<[i64; 2]>>)>, String> {
+    pub(crate) fn trace(&self, groups: &mut Groups) -> Result<Vec<Component>, String> {
         const DIRS: [(i64, i64); 8] = [
             (1, 0),
             (1, 1),
@@ -513,7 +513,7 @@ impl Cells {
                 left[p] = c as u32;
             }
         }
-        let mut out: Vec<(u32, Vec<Vec<[i64; 2]>>)> = Vec::new();
+        let mut out: Vec<Component> = Vec::new();
         let mut slot: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
         let mut holes: Vec<(u32, Vec<[i64; 2]>)> = Vec::new();
         let mut seen = vec![false; npts];

@@ -38,9 +38,11 @@ pub struct LayerReport {
     pub edges: usize,
     /// Copper shapes converted, by kind (`pad/roundrect`, `track segment`, `via`, ...).
     pub shapes_by_kind: BTreeMap<String, usize>,
-    /// Shapes that are not octilinear on the grid (curves, other angles, off-grid corners):
-    /// these became staircases that hug them.
+    /// Shapes with curves or edges at other angles than multiples of 45°: these became
+    /// staircases that hug them.
     pub approximated: usize,
+    /// Octilinear shapes whose corners lie off the grid: rounded to it.
+    pub rounded: usize,
     /// Shapes too small for the grid: nothing of them is left.
     pub dropped: usize,
     /// Shapes reaching outside the outline, clipped to it.
@@ -101,8 +103,8 @@ impl fmt::Display for LayerReport {
         }
         write!(
             f,
-            "\n    approximated by staircases: {}; too small for the grid, dropped: {}; clipped to the outline: {}",
-            self.approximated, self.dropped, self.clipped
+            "\n    approximated by staircases (curves, other angles): {}; octilinear but rounded to the grid: {}; too small for the grid, dropped: {}; clipped to the outline: {}",
+            self.approximated, self.rounded, self.dropped, self.clipped
         )?;
         if self.merged.is_empty() {
             write!(f, "\n    nets merged: none")?;

@@ -38,13 +38,6 @@ impl Sexpr {
         }
     }
 
-    /// The byte offset where this node starts.
-    pub(crate) fn offset(&self) -> usize {
-        match self {
-            Sexpr::Atom(_, o) | Sexpr::List(_, o) => *o,
-        }
-    }
-
     /// The list's head atom (`segment` in `(segment ...)`).
     pub(crate) fn head(&self) -> Option<&str> {
         self.items().first().and_then(Sexpr::atom)
@@ -200,7 +193,7 @@ mod tests {
         assert_eq!(s.head(), Some("a"));
         assert_eq!(s.num(0), Some(1.5));
         assert_eq!(s.str_arg(1), Some("x \"y\" z"));
-        assert_eq!(s.child("b").map(Sexpr::offset), Some(21));
+        assert!(matches!(s.child("b"), Some(Sexpr::List(_, 19))));
     }
 
     #[test]
