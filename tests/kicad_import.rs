@@ -44,19 +44,19 @@ fn ring_area2(r: &[[i64; 2]]) -> i64 {
 }
 
 fn area(polygons: &[Polygon]) -> f64 {
+    // Outer rings count positive, holes negative.
     polygons
         .iter()
-        .flat_map(|p| p.rings.iter())
-        .map(|r| ring_area2(r).abs() as f64 / 2.0)
-        .enumerate()
-        .map(|(_, a)| a)
-        .sum::<f64>()
-        - 2.0
-            * polygons
-                .iter()
-                .flat_map(|p| p.rings.iter().skip(1))
-                .map(|r| ring_area2(r).abs() as f64 / 2.0)
-                .sum::<f64>()
+        .flat_map(|p| p.rings.iter().enumerate())
+        .map(|(k, r)| {
+            let a = ring_area2(r).abs() as f64 / 2.0;
+            if k == 0 {
+                a
+            } else {
+                -a
+            }
+        })
+        .sum()
 }
 
 fn bbox(polygons: &[Polygon]) -> [i64; 4] {
@@ -399,7 +399,7 @@ fn a_circle_of_radius_20_is_a_staircase_that_hugs_it() {
             } else {
                 vec![]
             };
-            x += xor_len(&row(&[oct.clone()], y), &t) * dy;
+            x += xor_len(&row(std::slice::from_ref(&oct), y), &t) * dy;
             y += dy;
         }
         x / perimeter
