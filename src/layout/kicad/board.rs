@@ -227,7 +227,7 @@ impl Reader<'_> {
     fn net(&self, node: &Sexpr) -> Option<String> {
         let n = node.child("net")?;
         if let Some(name) = n.str_arg(1) {
-            return Some(name.to_owned());
+            return Some(name.to_owned()).filter(|s| !s.is_empty());
         }
         let a = n.str_arg(0)?;
         match a.parse::<i64>() {

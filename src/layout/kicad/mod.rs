@@ -406,10 +406,10 @@ fn import_layer(
             Fidelity::Rounded => lr.rounded += 1,
             Fidelity::Staircase => lr.approximated += 1,
         }
-        if p.quarters == 0 {
-            lr.dropped += 1;
-        } else if p.outside > 0 {
+        if p.outside > 0 {
             lr.clipped += 1;
+        } else if p.quarters == 0 {
+            lr.dropped += 1;
         }
     }
     for (l, net) in &board.unfilled {

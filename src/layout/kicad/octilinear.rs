@@ -112,7 +112,8 @@ fn bit_index(b: u8) -> usize {
 pub(crate) struct Painted {
     /// Quarters it covers inside the lattice.
     pub(crate) quarters: usize,
-    /// Of those, quarters outside the limit (the outline).
+    /// Of those, quarters outside the limit (the outline); at least 1 if the shape reaches
+    /// past the lattice.
     pub(crate) outside: usize,
 }
 
@@ -137,11 +138,20 @@ impl Raster {
     ) -> Painted {
         let mut out = Painted::default();
         let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
         for r in rings {
             for p in r {
                 ylo = ylo.min(p[1]);
                 yhi = yhi.max(p[1]);
+                xlo = xlo.min(p[0]);
+                xhi = xhi.max(p[0]);
             }
+        }
+        // Reaching past the lattice by more than a sample's offset is reaching outside the
+        // outline (the lattice is the outline's bounding box).
+        let m = 1.0 / 6.0;
+        if xlo < -m || ylo < -m || xhi > self.w as f64 + m || yhi > self.h as f64 + m {
+            out.outside += 1;
         }
         if !(ylo.is_finite() && yhi.is_finite()) || yhi < 0.0 || ylo > self.h as f64 {
             return out;

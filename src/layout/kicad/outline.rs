@@ -2,6 +2,8 @@
 //! [`JOIN_MM`] are joined), closed items (circles, rectangles, polygons) taken as they are,
 //! and the exact bounding box of all of it (centre lines; arcs bounded exactly).
 
+use std::collections::HashMap;
+
 use super::board::EdgePiece;
 use super::shapes::P;
 
@@ -43,6 +45,29 @@ pub(crate) fn assemble(pieces: &[EdgePiece]) -> Result<(Vec<Vec<P>>, [f64; 4]), 
         .iter()
         .filter(|p| !p.closed && p.pts.len() >= 2)
         .collect();
+    // Free ends in buckets of JOIN_MM, so each look-up is O(1) and assembly O(n).
+    let key = |p: P| {
+        (
+            (p[0] / JOIN_MM).floor() as i64,
+            (p[1] / JOIN_MM).floor() as i64,
+        )
+    };
+    let mut buckets: HashMap<(i64, i64), Vec<(usize, bool)>> = HashMap::new();
+    for (k, p) in open.iter().enumerate() {
+        buckets.entry(key(p.pts[0])).or_default().push((k, false));
+        buckets
+            .entry(key(p.pts[p.pts.len() - 1]))
+            .or_default()
+            .push((k, true));
+    }
+    let end_of = |k: usize, rev: bool| {
+        let p = &open[k].pts;
+        if rev {
+            p[p.len() - 1]
+        } else {
+            p[0]
+        }
+    };
     let mut used = vec![false; open.len()];
     for s in 0..open.len() {
         if used[s] {
@@ -56,21 +81,21 @@ pub(crate) fn assemble(pieces: &[EdgePiece]) -> Result<(Vec<Vec<P>>, [f64; 4]), 
                 chain.pop();
                 break;
             }
-            // The nearest free end of another piece.
+            // The nearest free end of another piece within JOIN_MM.
+            let (bx, by) = key(end);
             let mut best: Option<(usize, bool, f64)> = None;
-            for (k, p) in open.iter().enumerate() {
-                if used[k] {
-                    continue;
-                }
-                for (rev, q) in [(false, p.pts[0]), (true, p.pts[p.pts.len() - 1])] {
-                    let d = dist(end, q);
-                    if best.is_none_or(|b| d < b.2) {
-                        best = Some((k, rev, d));
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for &(k, rev) in buckets.get(&(bx + dx, by + dy)).into_iter().flatten() {
+                        let d = dist(end, end_of(k, rev));
+                        if !used[k] && d < JOIN_MM && best.is_none_or(|b| d < b.2) {
+                            best = Some((k, rev, d));
+                        }
                     }
                 }
             }
             match best {
-                Some((k, rev, d)) if d < JOIN_MM => {
+                Some((k, rev, _)) => {
                     used[k] = true;
                     let mut more = open[k].pts.clone();
                     if rev {
@@ -78,14 +103,22 @@ pub(crate) fn assemble(pieces: &[EdgePiece]) -> Result<(Vec<Vec<P>>, [f64; 4]), 
                     }
                     chain.extend(more.into_iter().skip(1));
                 }
-                other => {
-                    let nearest = match other {
-                        Some((k, rev, d)) => {
-                            let p = &open[k].pts;
-                            Some((if rev { p[p.len() - 1] } else { p[0] }, d))
+                None => {
+                    // Say where the nearest free end is (one linear scan, on the way out).
+                    let mut nearest: Option<(P, f64)> =
+                        (chain.len() > 1).then(|| (first, dist(first, end)));
+                    for (k, used) in used.iter().enumerate() {
+                        if *used {
+                            continue;
                         }
-                        None => (chain.len() > 1).then(|| (first, dist(first, end))),
-                    };
+                        for rev in [false, true] {
+                            let q = end_of(k, rev);
+                            let d = dist(end, q);
+                            if nearest.is_none_or(|n| d < n.1) {
+                                nearest = Some((q, d));
+                            }
+                        }
+                    }
                     return Err(Gap { at: end, nearest });
                 }
             }

@@ -23,7 +23,9 @@ pub(crate) fn chords(r: f64, sweep: f64, tol: f64) -> usize {
     } else {
         (PI / (1.0 - tol / r).clamp(-1.0, 1.0).acos()).clamp(8.0, MAX_CHORDS)
     };
-    ((full * sweep.abs() / (2.0 * PI)).ceil() as usize).max(1)
+    // A sweep of more than a full turn draws nothing more.
+    let turns = (sweep.abs() / (2.0 * PI)).min(1.0);
+    ((full * turns).ceil() as usize).max(1)
 }
 
 /// An arc: centre, radius, start angle and signed sweep (radians, in the file's axes).
@@ -73,7 +75,7 @@ impl Arc {
             c,
             r: (dx * dx + dy * dy).sqrt(),
             a0: dy.atan2(dx),
-            sweep: degrees.to_radians(),
+            sweep: degrees.to_radians().clamp(-2.0 * PI, 2.0 * PI),
         }
     }
 
