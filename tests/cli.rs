@@ -443,3 +443,212 @@ fn usage_errors_exit_2_and_missing_files_exit_1() {
     assert_eq!(code, 0);
     assert!(out.contains("mesh") && out.contains("gen-board"));
 }
+
+fn kicad_board(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/kicad")).join(name)
+}
+
+#[test]
+fn import_writes_one_geojson_per_layer() {
+    let d = scratch("import");
+    std::fs::copy(
+        kicad_board("v6_primitives.kicad_pcb"),
+        d.join("b.kicad_pcb"),
+    )
+    .unwrap();
+    let (code, _, err) = run(bin().current_dir(&d).args([
+        "import",
+        "b.kicad_pcb",
+        "--grid",
+        "0.1mm",
+        "--layer",
+        "F.Cu",
+        "--layer",
+        "B.Cu",
+    ]));
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("64 × 64 units of 100 µm, U = 64"), "{err}");
+    assert!(
+        err.contains("F.Cu: 4 features") && err.contains("nets merged: none"),
+        "{err}"
+    );
+    assert_eq!(
+        files_in(&d),
+        vec!["b-B.Cu.geojson", "b-F.Cu.geojson", "b.kicad_pcb"]
+    );
+    let (code, out, err) = run(bin().current_dir(&d).args(["check", "b-F.Cu.geojson"]));
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("OK: 4 features"), "{out}");
+    // One layer, -o, --quiet.
+    let (code, _, err) = run(bin().current_dir(&d).args([
+        "import",
+        "b.kicad_pcb",
+        "--grid",
+        "100um",
+        "-o",
+        "one.geojson",
+        "--quiet",
+    ]));
+    assert_eq!((code, err.as_str()), (0, ""));
+    assert!(d.join("one.geojson").exists());
+}
+
+#[test]
+fn mesh_check_tree_bench_and_batch_read_kicad_boards() {
+    let d = scratch("kicad-mesh");
+    std::fs::copy(kicad_board("v8_curves.kicad_pcb"), d.join("k.kicad_pcb")).unwrap();
+    std::fs::write(d.join("g.geojson"), GOOD).unwrap();
+    let grid = ["--grid", "50um"];
+    let (code, _, err) = run(bin()
+        .current_dir(&d)
+        .args(["mesh", "k.kicad_pcb", "-o", "k.msh"])
+        .args(grid));
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("KiCad board (version 20240108)"), "{err}");
+    assert!(
+        err.contains("k.kicad_pcb [F.Cu]:") && err.contains("triangles"),
+        "{err}"
+    );
+    assert!(d.join("k.msh").exists());
+    let (code, _, err) = run(bin()
+        .current_dir(&d)
+        .args([
+            "mesh",
+            "k.kicad_pcb",
+            "-o",
+            "two.msh",
+            "--layer",
+            "F.Cu",
+            "--layer",
+            "In2.Cu",
+        ])
+        .args(grid));
+    assert_eq!(code, 0, "{err}");
+    assert!(d.join("two-F.Cu.msh").exists() && d.join("two-In2.Cu.msh").exists());
+    // --net keeps one net and says what it left out.
+    let (code, _, err) = run(bin()
+        .current_dir(&d)
+        .args(["mesh", "k.kicad_pcb", "-o", "gnd.msh", "--net", "GND"])
+        .args(grid));
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("left out by --net"), "{err}");
+    let (code, out, _) = run(bin()
+        .current_dir(&d)
+        .args(["check", "k.kicad_pcb", "g.geojson", "--layer", "B.Cu"])
+        .args(grid));
+    assert_eq!(code, 0);
+    assert!(out.contains("k.kicad_pcb [B.Cu]: OK: 1 features"), "{out}");
+    assert!(out.contains("g.geojson: OK"), "{out}");
+    let (code, _, err) = run(bin()
+        .current_dir(&d)
+        .args(["tree", "k.kicad_pcb", "-o", "k.tree", "--threads", "1"])
+        .args(grid));
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::read_to_string(d.join("k.tree"))
+            .unwrap()
+            .lines()
+            .count()
+            > 100
+    );
+    let (code, out, err) = run(bin()
+        .current_dir(&d)
+        .args(["bench", "k.kicad_pcb", "--repeat", "1", "--json"])
+        .args(grid));
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"leaves\""), "{out}");
+    let (code, out, err) = run(bin()
+        .current_dir(&d)
+        .args(["mesh", "k.kicad_pcb", "g.geojson", "--out-dir", "out"])
+        .args(grid));
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("2 of 2 boards meshed"), "{out}");
+    assert_eq!(files_in(&d.join("out")), vec!["g.msh", "k.msh"]);
+}
+
+#[test]
+fn bad_kicad_input_exits_2_and_writes_nothing() {
+    let d = scratch("kicad-bad");
+    std::fs::copy(
+        kicad_board("v6_primitives.kicad_pcb"),
+        d.join("b.kicad_pcb"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(d.join("b.kicad_pcb")).unwrap();
+    std::fs::write(d.join("cut.kicad_pcb"), &text[..text.len() / 2]).unwrap();
+    std::fs::write(
+        d.join("open.kicad_pcb"),
+        text.replace(
+            r#"(gr_rect (start 100 100) (end 106.4 106.4) (layer "Edge.Cuts") (width 0.1) (fill none))"#,
+            r#"(gr_line (start 100 100) (end 106.4 100) (layer "Edge.Cuts") (width 0.1))"#,
+        ),
+    )
+    .unwrap();
+    std::fs::write(d.join("nokicad.kicad_pcb"), GOOD).unwrap();
+    for (args, says) in [
+        (
+            vec!["mesh", "b.kicad_pcb", "--layer", "In1.Cu"],
+            "copper layers are: F.Cu, B.Cu",
+        ),
+        (vec!["mesh", "b.kicad_pcb", "--grid", "25"], "give a unit"),
+        (
+            vec!["mesh", "cut.kicad_pcb"],
+            "malformed KiCad file at byte",
+        ),
+        (vec!["mesh", "open.kicad_pcb"], "not closed"),
+        (
+            vec!["import", "nokicad.kicad_pcb"],
+            "not a KiCad board file",
+        ),
+        (vec!["check", "open.kicad_pcb"], "(106.4000, 100.0000) mm"),
+    ] {
+        let (code, _, err) = run(bin().current_dir(&d).args(&args));
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    let mut files = files_in(&d);
+    files.retain(|f| !f.ends_with(".kicad_pcb"));
+    assert!(files.is_empty(), "{files:?}");
+}
+
+#[test]
+fn a_file_that_is_not_utf8_is_bad_input_with_its_byte_offset() {
+    let d = scratch("utf8");
+    let mut bytes = GOOD.as_bytes().to_vec();
+    bytes[40] = 0xff;
+    std::fs::write(d.join("b.geojson"), &bytes).unwrap();
+    std::fs::write(d.join("b.kicad_pcb"), b"(kicad_pcb \xfe)").unwrap();
+    for (cmd, file, at) in [
+        ("mesh", "b.geojson", "byte 40"),
+        ("check", "b.geojson", "byte 40"),
+        ("mesh", "b.kicad_pcb", "byte 11"),
+    ] {
+        let (code, _, err) = run(bin().current_dir(&d).args([cmd, file]));
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("not UTF-8") && err.contains(at), "{err}");
+    }
+}
+
+#[test]
+fn every_argument_has_a_description() {
+    for sub in ["mesh", "import", "check", "tree", "bench", "gen-board"] {
+        let (code, out, _) = run(bin().args([sub, "-h"]));
+        assert_eq!(code, 0);
+        let mut in_list = false;
+        for line in out.lines() {
+            if line.ends_with(':') && !line.starts_with(' ') {
+                in_list = line == "Arguments:" || line == "Options:";
+                continue;
+            }
+            if !in_list || line.trim().is_empty() {
+                continue;
+            }
+            // "  -o, --output <FILE>  Output file ...": a name, two spaces, a description.
+            let body = line.trim_start();
+            let described = body
+                .split_once("  ")
+                .is_some_and(|(_, rest)| !rest.trim().is_empty());
+            assert!(described, "{sub}: {line:?} has no description");
+        }
+    }
+}

@@ -176,7 +176,7 @@ pub struct KicadArgs {
     /// BOARD-LAYER.ext when there are several). Default: F.Cu.
     #[arg(long = "layer", value_name = "LAYER")]
     pub layers: Vec<String>,
-    /// KiCad inputs: grid pitch, one layout unit (25um, 0.025mm, 25µm; default 25um).
+    /// KiCad inputs: grid pitch, one layout unit (25um, 0.025mm, 25µm).
     #[arg(long, value_name = "PITCH", default_value = "25um")]
     pub grid: String,
     /// KiCad inputs: keep only these nets' copper (repeatable; `*` matches any characters).
