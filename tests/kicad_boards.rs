@@ -94,3 +94,81 @@ fn tinyfpga_front_copper_matches_the_reference() {
         0.90,
     );
 }
+
+const SAMPLE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/docs/examples/aioc_k1_fcu_100um_outline.geojson"
+);
+
+/// The AIOC board's F.Cu on the 100 µm grid, as the bundled sample holds it.
+fn aioc_100um() -> Option<Layout> {
+    let k = shared("kicad/k1-aioc.kicad_pcb")?;
+    let text = std::fs::read_to_string(k).unwrap();
+    let opts = KicadOptions {
+        grid_nm: 100_000,
+        ..KicadOptions::default()
+    };
+    let mut import = import_kicad(&text, &opts).unwrap();
+    Some(import.layers.remove(0).1)
+}
+
+/// GeoJSON of a layout with its domain as the top-level `domain` member (written by
+/// `write_geojson` where it already does, inserted here otherwise).
+fn geojson_with_domain(layout: &Layout) -> String {
+    let mut out = Vec::new();
+    mortonmesh::write_geojson(layout, &mut out).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let Some(domain) = layout.domain() else {
+        return text;
+    };
+    if text.contains("\"domain\"") {
+        return text;
+    }
+    let polygon = |p: &mortonmesh::Polygon| {
+        let rings: Vec<Vec<[i64; 2]>> = p
+            .rings
+            .iter()
+            .map(|r| r.iter().chain(r.first()).copied().collect())
+            .collect();
+        serde_json::to_string(&rings).unwrap()
+    };
+    let geometry = if domain.len() == 1 {
+        format!(
+            r#"{{"type":"Polygon","coordinates":{}}}"#,
+            polygon(&domain[0])
+        )
+    } else {
+        let parts: Vec<String> = domain.iter().map(polygon).collect();
+        format!(
+            r#"{{"type":"MultiPolygon","coordinates":[{}]}}"#,
+            parts.join(",")
+        )
+    };
+    text.replacen(
+        ",\"features\":",
+        &format!(",\"domain\":{geometry},\"features\":"),
+        1,
+    )
+}
+
+#[test]
+fn the_outline_sample_is_the_import_of_the_aioc_board() {
+    let Some(layout) = aioc_100um() else { return };
+    let sample = std::fs::read_to_string(SAMPLE).unwrap();
+    assert_eq!(
+        sample,
+        geojson_with_domain(&layout),
+        "docs/examples/aioc_k1_fcu_100um_outline.geojson is stale: regenerate it with \
+         `cargo test --release --test kicad_boards -- --ignored regenerate`"
+    );
+    let read = mortonmesh::parse_layout(&sample).unwrap();
+    assert_eq!(read.features(), layout.features());
+}
+
+/// Writes the bundled sample anew (run by hand, see the message above).
+#[test]
+#[ignore]
+fn regenerate_outline_sample() {
+    let layout = aioc_100um().expect("the AIOC board in ../shared");
+    std::fs::write(SAMPLE, geojson_with_domain(&layout)).unwrap();
+}
