@@ -9,20 +9,20 @@
 //! ```
 //! use mortonmesh::{import_kicad, validate_layout, KicadOptions};
 //!
-//! // A 2 × 1 mm board with one 0.5 mm square pad on net "GND", on a 100 µm grid.
+//! // A 2 × 1 mm board with one 0.6 mm square pad on net "GND", on a 100 µm grid.
 //! let board = r#"(kicad_pcb (version 20221018)
 //!   (layers (0 "F.Cu" signal) (31 "B.Cu" signal) (44 "Edge.Cuts" user))
 //!   (net 0 "") (net 1 "GND")
 //!   (gr_rect (start 100 100) (end 102 101) (layer "Edge.Cuts") (width 0.1))
 //!   (footprint "R" (layer "F.Cu") (at 100.5 100.5)
-//!     (pad "1" smd rect (at 0 0) (size 0.5 0.5) (layers "F.Cu") (net 1 "GND"))))"#;
+//!     (pad "1" smd rect (at 0 0) (size 0.6 0.6) (layers "F.Cu") (net 1 "GND"))))"#;
 //! let opts = KicadOptions { grid_nm: 100_000, ..KicadOptions::default() };
 //! let import = import_kicad(board, &opts)?;
 //! let (layer, layout) = &import.layers[0];
 //! assert_eq!(layer, "F.Cu");
 //! assert_eq!(layout.size(), 32); // 20 × 10 units
 //! assert_eq!(layout.features()[0].name, "GND");
-//! assert_eq!(layout.features()[0].polygons[0].rings[0], vec![[3, 3], [8, 3], [8, 8], [3, 8]]);
+//! assert_eq!(layout.features()[0].polygons[0].rings[0], vec![[2, 2], [8, 2], [8, 8], [2, 8]]);
 //! assert_eq!(layout.domain().map(|d| d.len()), Some(1));
 //! validate_layout(layout)?;
 //! println!("{}", import.report);
