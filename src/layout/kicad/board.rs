@@ -215,6 +215,10 @@ fn stack_rank(name: &str) -> u64 {
     }
 }
 
+/// The first file version whose zone fills are exact without saying so (KiCad 6's file
+/// versions date from 2020; KiCad 5's from 2017–2019, KiCad 4's is 4).
+const FIRST_EXACT_FILLS: u64 = 20_200_000;
+
 struct Reader<'a> {
     board: Board,
     nets: HashMap<i64, String>,
@@ -426,10 +430,16 @@ impl Reader<'_> {
             .net(node)
             .or_else(|| node.child("net_name")?.str_arg(0).map(str::to_owned))
             .unwrap_or_default();
-        // KiCad 5 and older stroke the fill's outline with a pen of min_thickness.
-        let exact = node
+        // KiCad 5 and older stroke the fill's outline with a pen of min_thickness; KiCad 6
+        // says `(filled_areas_thickness no)`, and KiCad 7+ (versions from 2022 on) no longer
+        // write the flag because their fills are exact.
+        let exact = match node
             .child("filled_areas_thickness")
-            .is_some_and(|t| t.str_arg(0) == Some("no"));
+            .and_then(|t| t.str_arg(0))
+        {
+            Some(flag) => flag == "no",
+            None => self.board.version >= FIRST_EXACT_FILLS,
+        };
         let pen = if exact {
             0.0
         } else {

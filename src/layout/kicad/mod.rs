@@ -5,29 +5,6 @@
 //! shapes, [`shapes`] the primitives), [`outline`] chains Edge.Cuts into rings, and
 //! [`octilinear`] turns float shapes into octilinear integer polygons that hug them (a
 //! quarter-cell lattice, exact integer booleans, point-by-point repair of touching).
-//!
-//! ```
-//! use mortonmesh::{import_kicad, validate_layout, KicadOptions};
-//!
-//! // A 2 × 1 mm board with one 0.6 mm square pad on net "GND", on a 100 µm grid.
-//! let board = r#"(kicad_pcb (version 20221018)
-//!   (layers (0 "F.Cu" signal) (31 "B.Cu" signal) (44 "Edge.Cuts" user))
-//!   (net 0 "") (net 1 "GND")
-//!   (gr_rect (start 100 100) (end 102 101) (layer "Edge.Cuts") (width 0.1))
-//!   (footprint "R" (layer "F.Cu") (at 100.5 100.5)
-//!     (pad "1" smd rect (at 0 0) (size 0.6 0.6) (layers "F.Cu") (net 1 "GND"))))"#;
-//! let opts = KicadOptions { grid_nm: 100_000, ..KicadOptions::default() };
-//! let import = import_kicad(board, &opts)?;
-//! let (layer, layout) = &import.layers[0];
-//! assert_eq!(layer, "F.Cu");
-//! assert_eq!(layout.size(), 32); // 20 × 10 units
-//! assert_eq!(layout.features()[0].name, "GND");
-//! assert_eq!(layout.features()[0].polygons[0].rings[0], vec![[2, 2], [8, 2], [8, 8], [2, 8]]);
-//! assert_eq!(layout.domain().map(|d| d.len()), Some(1));
-//! validate_layout(layout)?;
-//! println!("{}", import.report);
-//! # Ok::<(), Box<dyn std::error::Error>>(())
-//! ```
 
 mod board;
 mod octilinear;
@@ -160,6 +137,29 @@ pub(crate) const NO_NET: &str = "(no net)";
 /// Errors: [`InputErrorKind::NotKicad`](crate::InputErrorKind::NotKicad),
 /// `SexprMalformed` (with the byte offset), `UnknownLayer` (listing the copper layers),
 /// `NoOutline`, `OutlineNotClosed` (where, in mm), `BadGrid`, `BoardTooLarge`. Never panics.
+///
+/// ```
+/// use mortonmesh::{import_kicad, validate_layout, KicadOptions};
+///
+/// // A 2 × 1 mm board with one 0.6 mm square pad on net "GND", on a 100 µm grid.
+/// let board = r#"(kicad_pcb (version 20221018)
+///   (layers (0 "F.Cu" signal) (31 "B.Cu" signal) (44 "Edge.Cuts" user))
+///   (net 0 "") (net 1 "GND")
+///   (gr_rect (start 100 100) (end 102 101) (layer "Edge.Cuts") (width 0.1))
+///   (footprint "R" (layer "F.Cu") (at 100.5 100.5)
+///     (pad "1" smd rect (at 0 0) (size 0.6 0.6) (layers "F.Cu") (net 1 "GND"))))"#;
+/// let opts = KicadOptions { grid_nm: 100_000, ..KicadOptions::default() };
+/// let import = import_kicad(board, &opts)?;
+/// let (layer, layout) = &import.layers[0];
+/// assert_eq!(layer, "F.Cu");
+/// assert_eq!(layout.size(), 32); // 20 × 10 units
+/// assert_eq!(layout.features()[0].name, "GND");
+/// assert_eq!(layout.features()[0].polygons[0].rings[0], vec![[2, 2], [8, 2], [8, 8], [2, 8]]);
+/// assert_eq!(layout.domain().map(|d| d.len()), Some(1));
+/// validate_layout(layout)?;
+/// println!("{}", import.report);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, InputError> {
     let root = match sexpr::parse(text) {
         Ok(r) => r,
