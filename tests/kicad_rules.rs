@@ -170,13 +170,42 @@ fn several_outlines_and_cut_outs_make_the_domain() {
   (gr_rect (start 100 100) (end 103 106.4) (layer "Edge.Cuts") (width 0.1))
   (gr_rect (start 104 100) (end 106.4 106.4) (layer "Edge.Cuts") (width 0.1))
   (gr_poly (pts (xy 101 101) (xy 102 101) (xy 102 102) (xy 101 102)) (layer "Edge.Cuts") (width 0.1))
-  (segment (start 100.5 105) (end 105.5 105) (width 0.4) (layer "F.Cu") (net 1)))"#;
+  (segment (start 100.5 105) (end 105.5 105) (width 0.4) (layer "F.Cu") (net 1))
+  (footprint "Slot" (layer "F.Cu") (at 105.2 103 90)
+    (fp_rect (start -0.5 -0.2) (end 0.5 0.2) (layer "Edge.Cuts") (width 0.05)))
+  (footprint "D" (layer "F.Cu") (at 101.5 103 90)
+    (fp_line (start -0.5 0) (end 0.5 0) (layer "Edge.Cuts") (width 0.05))
+    (fp_arc (start 0.5 0) (mid 0 -0.5) (end -0.5 0) (layer "Edge.Cuts") (width 0.05))))"#;
     let imp = import_kicad(text, &opts(100_000, &[])).unwrap();
     let l = &imp.layers[0].1;
     validate_layout(l).unwrap();
     let dom = l.domain().unwrap();
     assert_eq!(dom.len(), 2);
-    assert_eq!(dom.iter().map(|p| p.rings.len()).sum::<usize>(), 3);
+    assert_eq!(dom.iter().map(|p| p.rings.len()).sum::<usize>(), 5);
+    let hole_box = |r: &Vec<[i64; 2]>| {
+        let xs = r.iter().map(|p| p[0]);
+        let ys = r.iter().map(|p| p[1]);
+        [
+            xs.clone().min().unwrap(),
+            ys.clone().min().unwrap(),
+            xs.max().unwrap(),
+            ys.max().unwrap(),
+        ]
+    };
+    let holes: Vec<[i64; 4]> = dom
+        .iter()
+        .flat_map(|p| p.rings[1..].iter().map(hole_box))
+        .collect();
+    // A footprint's slot, turned by 90°: 0.4 mm wide, 1 mm tall.
+    assert!(holes.contains(&[50, 29, 54, 39]), "{holes:?}");
+    // A footprint's D-shaped cut-out (a line and an arc bulging up in the footprint): turned by
+    // 90° counter-clockwise on screen it bulges to the left.
+    assert!(
+        holes
+            .iter()
+            .any(|h| (h[0] == 10 || h[0] == 11) && h[1..] == [29, 15, 39]),
+        "{holes:?}"
+    );
     // The track crosses the gap between the two boards: clipped into two pieces.
     assert_eq!(l.features()[0].polygons.len(), 2);
     assert_eq!(imp.report.layers[0].clipped, 1);
