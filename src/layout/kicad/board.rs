@@ -6,7 +6,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use super::sexpr::Sexpr;
-use super::shapes::{self, place, place_shape, Arc, Corners, Shape, P};
+use super::shapes::{self, place, place_shape, Arc, Shape, P};
 
 /// One copper item: its net's name, what it is, the copper layers it lies on (indices into
 /// [`Board::copper`]) and its shapes (their union is the copper).
@@ -44,10 +44,10 @@ pub(crate) struct Board {
 
 /// Where a footprint is: its position and rotation, and its reference.
 #[derive(Clone, Copy)]
-struct Frame<'a> {
-    at: P,
-    angle: f64,
-    reference: &'a str,
+pub(super) struct Frame<'a> {
+    pub(super) at: P,
+    pub(super) angle: f64,
+    pub(super) reference: &'a str,
 }
 
 const BOARD: Frame<'static> = Frame {
@@ -56,7 +56,7 @@ const BOARD: Frame<'static> = Frame {
     reference: "",
 };
 
-fn xy(node: Option<&Sexpr>) -> Option<P> {
+pub(super) fn xy(node: Option<&Sexpr>) -> Option<P> {
     let n = node?;
     Some([n.num(0)?, n.num(1)?])
 }
@@ -117,7 +117,11 @@ fn arc_of(node: &Sexpr) -> Option<Result<Arc, [P; 2]>> {
 /// A graphic primitive (`gr_*`, `fp_*`, or a custom pad's primitive) in its local frame:
 /// its kind and copper shapes. `filled_default` is whether a shape with no `(fill)` is filled
 /// (pad primitives are; board graphics are not, except polygons).
-fn graphic(node: &Sexpr, tol: f64, primitive: bool) -> Option<(&'static str, Vec<Shape>)> {
+pub(super) fn graphic(
+    node: &Sexpr,
+    tol: f64,
+    primitive: bool,
+) -> Option<(&'static str, Vec<Shape>)> {
     let head = node.head()?;
     let kind = head.trim_start_matches("gr_").trim_start_matches("fp_");
     let w = width(node);
@@ -186,7 +190,7 @@ fn resolve(name: &str, copper: &[String]) -> Vec<usize> {
 }
 
 /// The copper layers of `(layer X)` or `(layers X Y ..)`.
-fn layers_of(node: &Sexpr, copper: &[String]) -> Vec<usize> {
+pub(super) fn layers_of(node: &Sexpr, copper: &[String]) -> Vec<usize> {
     let mut out: Vec<usize> = Vec::new();
     for key in ["layer", "layers"] {
         for l in node.children(key) {
@@ -219,16 +223,16 @@ fn stack_rank(name: &str) -> u64 {
 /// versions date from 2020; KiCad 5's from 2017–2019, KiCad 4's is 4).
 const FIRST_EXACT_FILLS: u64 = 20_200_000;
 
-struct Reader<'a> {
-    board: Board,
+pub(super) struct Reader<'a> {
+    pub(super) board: Board,
     nets: HashMap<i64, String>,
-    tol: f64,
+    pub(super) tol: f64,
     _root: &'a Sexpr,
 }
 
 impl Reader<'_> {
     /// A net reference: `(net 3)`, `(net 3 "name")` or `(net "name")`.
-    fn net(&self, node: &Sexpr) -> Option<String> {
+    pub(super) fn net(&self, node: &Sexpr) -> Option<String> {
         let n = node.child("net")?;
         if let Some(name) = n.str_arg(1) {
             return Some(name.to_owned()).filter(|s| !s.is_empty());
@@ -241,7 +245,13 @@ impl Reader<'_> {
         .filter(|s| !s.is_empty())
     }
 
-    fn push(&mut self, net: String, kind: &'static str, layers: Vec<usize>, shapes: Vec<Shape>) {
+    pub(super) fn push(
+        &mut self,
+        net: String,
+        kind: &'static str,
+        layers: Vec<usize>,
+        shapes: Vec<Shape>,
+    ) {
         if !layers.is_empty() && !shapes.is_empty() {
             self.board.items.push(Item {
                 net,
@@ -252,7 +262,7 @@ impl Reader<'_> {
         }
     }
 
-    fn skip(&mut self, kind: &'static str) {
+    pub(super) fn skip(&mut self, kind: &'static str) {
         *self.board.skipped.entry(kind).or_default() += 1;
     }
 
@@ -499,112 +509,6 @@ impl Reader<'_> {
                 _ => {}
             }
         }
-    }
-
-    fn pad(&mut self, node: &Sexpr, frame: Frame) {
-        let number = node.str_arg(0).unwrap_or_default();
-        let kind_word = node.str_arg(1).unwrap_or_default();
-        let shape = node.str_arg(2).unwrap_or_default();
-        let layers = layers_of(node, &self.board.copper);
-        if layers.is_empty() {
-            return;
-        }
-        let at = node.child("at");
-        let local = xy(at).unwrap_or([0.0, 0.0]);
-        // The pad's angle is absolute (it includes the footprint's rotation).
-        let angle = at.and_then(|a| a.num(2)).unwrap_or(0.0);
-        let size = xy(node.child("size")).unwrap_or([0.0, 0.0]);
-        let (w, h) = (size[0].max(0.0), size[1].max(0.0));
-        let drill = node.child("drill");
-        if kind_word == "np_thru_hole" {
-            // A non-plated hole is copper only where the pad is larger than the hole.
-            let hole = drill
-                .and_then(|d| d.args().iter().find_map(|a| a.atom()?.parse::<f64>().ok()))
-                .unwrap_or(0.0);
-            if w.min(h) <= hole + 1e-9 {
-                return;
-            }
-        }
-        let offset = drill
-            .and_then(|d| xy(d.child("offset")))
-            .unwrap_or([0.0, 0.0]);
-        let pos = place(local, frame.at, frame.angle);
-        let centre = place(offset, pos, angle);
-        let tol = self.tol;
-        let m = w.min(h);
-        let (kind, mut shapes): (&'static str, Vec<Shape>) = match shape {
-            "circle" => (
-                "pad/circle",
-                vec![vec![shapes::circle([0.0, 0.0], w / 2.0, tol)]],
-            ),
-            "oval" => ("pad/oval", vec![vec![shapes::oval(w, h, tol)]]),
-            "trapezoid" | "trapeze" => {
-                let d = xy(node.child("rect_delta")).unwrap_or([0.0, 0.0]);
-                ("pad/trapezoid", vec![vec![shapes::trapezoid(w, h, d)]])
-            }
-            "rect" | "roundrect" => {
-                let r = if shape == "roundrect" {
-                    node.child("roundrect_rratio")
-                        .and_then(|r| r.num(0))
-                        .unwrap_or(0.25)
-                        * m
-                } else {
-                    0.0
-                };
-                let ratio = node
-                    .child("chamfer_ratio")
-                    .and_then(|r| r.num(0))
-                    .unwrap_or(0.0);
-                let mut corners = Corners::default();
-                if let Some(c) = node.child("chamfer") {
-                    corners.top_left = c.has_flag("top_left");
-                    corners.top_right = c.has_flag("top_right");
-                    corners.bottom_left = c.has_flag("bottom_left");
-                    corners.bottom_right = c.has_flag("bottom_right");
-                }
-                let chamfered = ratio > 0.0 && corners != Corners::default();
-                let kind = if chamfered {
-                    "pad/chamfered rect"
-                } else if r > 0.0 {
-                    "pad/roundrect"
-                } else {
-                    "pad/rect"
-                };
-                let ring = shapes::rounded_rect(w, h, r, ratio * m, corners, tol);
-                (kind, vec![vec![ring]])
-            }
-            "custom" => {
-                let anchor = node
-                    .child("options")
-                    .and_then(|o| o.child("anchor"))
-                    .and_then(|a| a.str_arg(0))
-                    .unwrap_or("circle");
-                let mut s: Vec<Shape> = vec![vec![if anchor == "rect" {
-                    shapes::rounded_rect(w, h, 0.0, 0.0, Corners::default(), tol)
-                } else {
-                    shapes::circle([0.0, 0.0], w / 2.0, tol)
-                }]];
-                if let Some(prims) = node.child("primitives") {
-                    for p in prims.args() {
-                        if let Some((_, more)) = graphic(p, tol, true) {
-                            s.extend(more);
-                        }
-                    }
-                }
-                ("pad/custom", s)
-            }
-            _ => {
-                self.skip("pad of unknown shape");
-                return;
-            }
-        };
-        for s in &mut shapes {
-            place_shape(s, centre, angle);
-        }
-        let net = self
-            .net(node)
-            .unwrap_or_else(|| format!("{}-{}", frame.reference, number));
-        self.push(net, kind, layers, shapes);
     }
 }
 

@@ -1,19 +1,24 @@
 //! KiCad boards (SPEC, "KiCad boards (import)"): a `.kicad_pcb` file (KiCad 4 to 8) and copper
 //! layers become validated layouts, the board outline their mesh domain.
 //!
-//! The parts: [`sexpr`] reads the S-expression, [`board`] the file model (copper items as float
-//! shapes, [`shapes`] the primitives), [`outline`] chains Edge.Cuts into rings, and
-//! [`octilinear`] turns float shapes into octilinear integer polygons that hug them (a
-//! quarter-cell lattice, exact integer booleans, point-by-point repair of touching).
+//! The parts: [`sexpr`] reads the S-expression; [`board`] is the file model (copper items as
+//! float shapes, [`pads`] the pads, [`shapes`] the primitives); [`outline`] chains Edge.Cuts
+//! into rings; [`octilinear`] turns float shapes into octilinear integer pieces on a
+//! quarter-cell lattice (exact integer booleans), [`repair`] makes every lattice point clean
+//! (merging nets that touch, filling pinches) and [`trace`] turns the pieces into rings;
+//! [`report`] is what the import tells.
 
 mod board;
 mod octilinear;
 mod outline;
+mod pads;
+mod repair;
 mod report;
 mod sexpr;
 mod shapes;
 #[cfg(test)]
 mod tests;
+mod trace;
 
 use std::collections::BTreeMap;
 

@@ -1,0 +1,135 @@
+//! Tracing the boundary of clean pieces into rings: every piece contributes its sides not
+//! shared with a covering neighbour and its diagonal, each directed with the copper on its
+//! left; at a clean lattice point exactly one such edge leaves, so the edges chain into simple
+//! rings. Outer rings turn counter-clockwise, holes clockwise, and each ring belongs to the
+//! connected component of the piece on its left.
+
+use super::octilinear::{Cells, Component, Groups, E, N, S, W};
+
+impl Cells {
+    /// The boundary rings, per component: `(group, outer ring, holes)`, rings open, with
+    /// collinear vertices merged. Needs a repaired lattice (else an error says where).
+    pub(crate) fn trace(&self, groups: &mut Groups) -> Result<Vec<Component>, String> {
+        const DIRS: [(i64, i64); 8] = [
+            (1, 0),
+            (1, 1),
+            (0, 1),
+            (-1, 1),
+            (-1, 0),
+            (-1, -1),
+            (0, -1),
+            (1, -1),
+        ];
+        let dir_of = |dx: i64, dy: i64| DIRS.iter().position(|&d| d == (dx, dy)).unwrap_or(0) as u8;
+        let (w, h) = (self.w as i64, self.h as i64);
+        let pw = (w + 1) as usize;
+        let npts = pw * (h + 1) as usize;
+        let mut next = vec![u8::MAX; npts];
+        let mut left = vec![0u32; npts];
+        let mask_at = |x: i64, y: i64| self.cell(x, y).map_or(0, |c| self.mask[c]);
+        let mut comp = Groups::new(self.mask.len());
+        for c in 0..self.mask.len() {
+            let m = self.mask[c];
+            if m == 0 {
+                continue;
+            }
+            let (i, j) = ((c % self.w) as i64, (c / self.w) as i64);
+            if m & S != 0 && mask_at(i, j - 1) & N != 0 {
+                if let Some(b) = self.cell(i, j - 1) {
+                    comp.union(c as u32, b as u32);
+                }
+            }
+            if m & E != 0 && mask_at(i + 1, j) & W != 0 {
+                if let Some(b) = self.cell(i + 1, j) {
+                    comp.union(c as u32, b as u32);
+                }
+            }
+            let mut edges: Vec<((i64, i64), (i64, i64))> = Vec::with_capacity(4);
+            if m & S != 0 && mask_at(i, j - 1) & N == 0 {
+                edges.push(((i, j), (i + 1, j)));
+            }
+            if m & E != 0 && mask_at(i + 1, j) & W == 0 {
+                edges.push(((i + 1, j), (i + 1, j + 1)));
+            }
+            if m & N != 0 && mask_at(i, j + 1) & S == 0 {
+                edges.push(((i + 1, j + 1), (i, j + 1)));
+            }
+            if m & W != 0 && mask_at(i - 1, j) & E == 0 {
+                edges.push(((i, j + 1), (i, j)));
+            }
+            match m {
+                3 => edges.push(((i + 1, j + 1), (i, j))),
+                6 => edges.push(((i, j + 1), (i + 1, j))),
+                12 => edges.push(((i, j), (i + 1, j + 1))),
+                9 => edges.push(((i + 1, j), (i, j + 1))),
+                _ => {}
+            }
+            for (a, b) in edges {
+                let p = a.1 as usize * pw + a.0 as usize;
+                if next[p] != u8::MAX {
+                    return Err(format!(
+                        "two boundary edges leave lattice point ({}, {})",
+                        a.0, a.1
+                    ));
+                }
+                next[p] = dir_of(b.0 - a.0, b.1 - a.1);
+                left[p] = c as u32;
+            }
+        }
+        let mut out: Vec<Component> = Vec::new();
+        let mut slot: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+        let mut holes: Vec<(u32, Vec<[i64; 2]>)> = Vec::new();
+        let mut seen = vec![false; npts];
+        for s in 0..npts {
+            if next[s] == u8::MAX || seen[s] {
+                continue;
+            }
+            let mut pts: Vec<([i64; 2], u8)> = Vec::new();
+            let mut p = s;
+            loop {
+                if seen[p] {
+                    break;
+                }
+                seen[p] = true;
+                let d = next[p];
+                let Some(&(dx, dy)) = DIRS.get(d as usize) else {
+                    return Err(format!("the boundary stops at lattice point {}", p));
+                };
+                let (x, y) = ((p % pw) as i64, (p / pw) as i64);
+                pts.push(([x, y], d));
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx > w || ny > h {
+                    return Err(format!("the boundary leaves the lattice at ({x}, {y})"));
+                }
+                p = ny as usize * pw + nx as usize;
+            }
+            if p != s {
+                return Err(format!(
+                    "a boundary ring does not close at lattice point {}",
+                    p
+                ));
+            }
+            let n = pts.len();
+            let ring: Vec<[i64; 2]> = (0..n)
+                .filter(|&k| pts[(k + n - 1) % n].1 != pts[k].1)
+                .map(|k| pts[k].0)
+                .collect();
+            let cell = left[s];
+            let group = groups.find(self.root[cell as usize]);
+            let c = comp.find(cell);
+            if crate::layout::geom::signed_area2(&ring) > 0 {
+                slot.insert(c, out.len());
+                out.push((group, vec![ring]));
+            } else {
+                holes.push((c, ring));
+            }
+        }
+        for (c, ring) in holes {
+            match slot.get(&c) {
+                Some(&k) => out[k].1.push(ring),
+                None => return Err("a hole without its outer ring".into()),
+            }
+        }
+        Ok(out)
+    }
+}
