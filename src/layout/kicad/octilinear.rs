@@ -237,6 +237,10 @@ impl Raster {
         loop {
             let mut joined = false;
             for c in 0..n {
+                let q = &self.owner[4 * c..4 * c + 4];
+                if q.iter().all(|&o| o == NONE) {
+                    continue;
+                }
                 let mut by: [(u32, u8); 4] = [(NONE, 0); 4];
                 let mut k = 0;
                 for (qi, bit) in [S, E, N, W].into_iter().enumerate() {
@@ -253,12 +257,16 @@ impl Raster {
                         }
                     }
                 }
-                let live: Vec<(u32, u8)> = by[..k]
-                    .iter()
-                    .copied()
-                    .filter(|&(_, m)| normalize(m) != 0)
-                    .collect();
-                match live.as_slice() {
+                // The groups whose quarters make a piece here (at most four, no allocation).
+                let mut live: [(u32, u8); 4] = [(NONE, 0); 4];
+                let mut nl = 0;
+                for &e in &by[..k] {
+                    if normalize(e.1) != 0 {
+                        live[nl] = e;
+                        nl += 1;
+                    }
+                }
+                match &live[..nl] {
                     [] => {
                         cells.mask[c] = 0;
                         cells.root[c] = NONE;

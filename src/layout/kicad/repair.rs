@@ -54,8 +54,22 @@ impl Cells {
     pub(crate) fn repair(&mut self, groups: &mut Groups, limit: Option<&[u8]>) -> Repairs {
         let (w, h) = (self.w as i64, self.h as i64);
         let npts = ((w + 1) * (h + 1)) as usize;
-        let mut queued = vec![true; npts];
-        let mut work: Vec<u32> = (0..npts as u32).collect();
+        // Only corners of pieces can be unclean.
+        let mut queued = vec![false; npts];
+        let mut work: Vec<u32> = Vec::new();
+        for (c, &m) in self.mask.iter().enumerate() {
+            if m == 0 {
+                continue;
+            }
+            let (cx, cy) = (c % self.w, c / self.w);
+            for (ox, oy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let p = (cy + oy) * (self.w + 1) + cx + ox;
+                if !queued[p] {
+                    queued[p] = true;
+                    work.push(p as u32);
+                }
+            }
+        }
         let mut forbidden = vec![false; self.mask.len()];
         let mut done = Repairs::default();
         while let Some(pi) = work.pop() {
@@ -69,12 +83,16 @@ impl Cells {
                     cellof[k] = Some(c);
                     if self.mask[c] & bit != 0 {
                         cov[k] = true;
-                        let r = groups.find(self.root[c]);
+                        // Most points see one group id only: look groups up only when not.
+                        let raw = self.root[c];
                         if root == NONE {
-                            root = r;
-                        } else if r != root {
-                            groups.union(root, r);
-                            root = groups.find(root);
+                            root = raw;
+                        } else if raw != root {
+                            let (a, b) = (groups.find(root), groups.find(raw));
+                            if a != b {
+                                groups.union(a, b);
+                            }
+                            root = groups.find(a);
                         }
                     }
                 }
@@ -83,6 +101,7 @@ impl Cells {
             if runs <= 1 {
                 continue;
             }
+            let root = groups.find(root);
             // Runs of uncovered sectors (gaps): keep the largest, fill the others.
             let gaps = runs_of(&cov, false);
             let largest = gaps
