@@ -288,3 +288,24 @@ fn layer_wildcards_put_pads_on_every_layer_they_name() {
     assert_eq!(names(2), vec!["J9-1"]);
     assert_eq!(names(3), vec!["J9-1", "J9-2"]);
 }
+
+#[test]
+fn bezier_curves_close_outlines_and_text_on_copper_is_reported() {
+    let text = r#"(kicad_pcb (version 20221018)
+  (layers (0 "F.Cu" signal) (44 "Edge.Cuts" user))
+  (gr_line (start 100 100) (end 106 100) (layer "Edge.Cuts") (width 0.1))
+  (gr_line (start 106 100) (end 106 106) (layer "Edge.Cuts") (width 0.1))
+  (gr_line (start 100 106) (end 100 100) (layer "Edge.Cuts") (width 0.1))
+  (gr_curve (pts (xy 106 106) (xy 105 107) (xy 101 107) (xy 100 106)) (layer "Edge.Cuts") (width 0.1))
+  (gr_curve (pts (xy 101 101) (xy 102 103) (xy 104 99) (xy 105 101)) (layer "F.Cu") (width 0.3))
+  (gr_text "HELLO" (at 103 104) (layer "F.Cu") (effects (font (size 1 1)))))"#;
+    let imp = import_kicad(text, &opts(100_000, &[])).unwrap();
+    let l = &imp.layers[0].1;
+    validate_layout(l).unwrap();
+    // The curve bulges below y = 106 in the file (y down): 0.75 mm at its middle.
+    assert_eq!(imp.report.board_units, [60, 68]);
+    assert_eq!(l.features()[0].name, "(no net)");
+    let r = &imp.report.layers[0];
+    assert_eq!(r.shapes_by_kind.get("graphic curve"), Some(&1));
+    assert_eq!(r.skipped.get("text on copper"), Some(&1));
+}

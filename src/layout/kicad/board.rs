@@ -38,7 +38,7 @@ pub(crate) struct Board {
     pub(crate) edges: Vec<EdgePiece>,
     /// Zones with no fill on a layer: (layer index, net name).
     pub(crate) unfilled: Vec<(usize, String)>,
-    /// Copper primitives not converted, by kind (Bézier curves, say).
+    /// Copper items not converted, by kind (text, pads of unknown shape).
     pub(crate) skipped: BTreeMap<&'static str, usize>,
 }
 
@@ -160,6 +160,10 @@ pub(super) fn graphic(
             }
             ("graphic rect", s)
         }
+        "curve" => {
+            let p = bezier_of(node, tol)?;
+            ("graphic curve", shapes::stroke(&p, false, w, tol))
+        }
         "poly" => {
             let ring = pts(node.child("pts"), tol);
             if ring.len() < 2 {
@@ -173,6 +177,15 @@ pub(super) fn graphic(
         }
         _ => return None,
     })
+}
+
+/// A `gr_curve` / `fp_curve`: the cubic Bézier of its four `pts`, tessellated.
+fn bezier_of(node: &Sexpr, tol: f64) -> Option<Vec<P>> {
+    let p = pts(node.child("pts"), tol);
+    let [a, b, c, d] = p.as_slice() else {
+        return None;
+    };
+    Some(shapes::bezier([*a, *b, *c, *d], tol))
 }
 
 /// The copper layer indices a layer name or wildcard (`*.Cu`, `F&B.Cu`) stands for.
@@ -266,6 +279,13 @@ impl Reader<'_> {
         *self.board.skipped.entry(kind).or_default() += 1;
     }
 
+    /// Text is not imported (SPEC allows it); text on copper is counted as not converted.
+    fn text(&mut self, node: &Sexpr) {
+        if !layers_of(node, &self.board.copper).is_empty() {
+            self.skip("text on copper");
+        }
+    }
+
     /// A `gr_*` / `fp_*` item: copper if on a copper layer, outline if on Edge.Cuts.
     fn graphic_item(&mut self, node: &Sexpr, frame: Frame) {
         let on_edge = node
@@ -278,10 +298,6 @@ impl Reader<'_> {
         }
         let layers = layers_of(node, &self.board.copper);
         if layers.is_empty() {
-            return;
-        }
-        if node.head().is_some_and(|h| h.ends_with("curve")) {
-            self.skip("graphic curve (Bézier)");
             return;
         }
         let Some((kind, mut shapes)) = graphic(node, self.tol, false) else {
@@ -378,10 +394,18 @@ impl Reader<'_> {
                     closed: true,
                 }
             }
-            _ => {
-                self.skip("Edge.Cuts curve (Bézier)");
-                return;
+            "curve" => {
+                let Some(p) = bezier_of(node, self.tol) else {
+                    return;
+                };
+                let pts: Vec<P> = p.into_iter().map(pl).collect();
+                EdgePiece {
+                    bbox: shapes::bbox_of(&pts),
+                    pts,
+                    closed: false,
+                }
             }
+            _ => return,
         };
         self.board.edges.push(piece);
     }
@@ -505,7 +529,8 @@ impl Reader<'_> {
             match c.head() {
                 Some("pad") => self.pad(c, frame),
                 Some("zone") => self.zone(c),
-                Some(h) if h.starts_with("fp_") && h != "fp_text" => self.graphic_item(c, frame),
+                Some("fp_text" | "fp_text_box") => self.text(c),
+                Some(h) if h.starts_with("fp_") => self.graphic_item(c, frame),
                 _ => {}
             }
         }
@@ -551,9 +576,8 @@ pub(crate) fn read(root: &Sexpr, tol: f64) -> Board {
             Some("segment" | "arc") => r.track(c),
             Some("via") => r.via(c),
             Some("zone") => r.zone(c),
-            Some(h) if h.starts_with("gr_") && h != "gr_text" && h != "gr_text_box" => {
-                r.graphic_item(c, BOARD)
-            }
+            Some("gr_text" | "gr_text_box") => r.text(c),
+            Some(h) if h.starts_with("gr_") => r.graphic_item(c, BOARD),
             _ => {}
         }
     }

@@ -59,7 +59,7 @@ pub struct LayerReport {
     pub pinches_filled: usize,
     /// Pinches at the outline, resolved by removing the smaller side.
     pub pinches_removed: usize,
-    /// Items not converted, by kind (Bézier curves, unknown pad shapes).
+    /// Items not converted, by kind (text on copper, pads of unknown shape).
     pub skipped: BTreeMap<String, usize>,
 }
 

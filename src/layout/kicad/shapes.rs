@@ -112,6 +112,30 @@ impl Arc {
     }
 }
 
+/// A cubic Bézier curve by its four control points, as a polyline within about `tol`.
+pub(crate) fn bezier(c: [P; 4], tol: f64) -> Vec<P> {
+    // The flattening error of n chords is about (control polygon)² / (8 n²) · curvature;
+    // √(L / tol) chords keep it below tol for curves of a board's sizes.
+    let len: f64 = c
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    let n = (2.0 * (len / tol.max(1e-9)).sqrt())
+        .ceil()
+        .clamp(8.0, 1024.0) as usize;
+    (0..=n)
+        .map(|k| {
+            let t = k as f64 / n as f64;
+            let u = 1.0 - t;
+            let (w0, w1, w2, w3) = (u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t);
+            [
+                w0 * c[0][0] + w1 * c[1][0] + w2 * c[2][0] + w3 * c[3][0],
+                w0 * c[0][1] + w1 * c[1][1] + w2 * c[2][1] + w3 * c[3][1],
+            ]
+        })
+        .collect()
+}
+
 /// The bounding box of points (`[inf, inf, -inf, -inf]` if none).
 pub(crate) fn bbox_of(pts: &[P]) -> [f64; 4] {
     let mut b = [
