@@ -60,6 +60,5 @@ pub use layout::{
     validate_layout, Edge, Feature, ImportReport, InputError, InputErrorKind, KicadImport,
     KicadOptions, LayerReport, Layout, Point, Polygon, Site, MAX_CELLS, MAX_COMPONENTS,
 };
-pub use mesh::MeshStats;
-pub use mesh::{Mesh, BORDER_TAG};
+pub use mesh::{Mesh, MeshStats, MeshTimes, BORDER_TAG};
 pub use tree::{Balance, BalanceStats, LinearTree, PointTree, SideNeighbours};

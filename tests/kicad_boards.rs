@@ -163,6 +163,7 @@ fn the_outline_sample_is_the_import_of_the_aioc_board() {
     );
     let read = mortonmesh::parse_layout(&sample).unwrap();
     assert_eq!(read.features(), layout.features());
+    assert_eq!(read.domain(), layout.domain());
 }
 
 /// Writes the bundled sample anew (run by hand, see the message above).

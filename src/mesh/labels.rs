@@ -1,0 +1,125 @@
+//! Region labels along Morton order: each leaf learns which feature's interior holds it.
+
+use rayon::prelude::*;
+
+use crate::key::{Dir, Key};
+use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
+use crate::tree::gallop;
+
+impl Ctx<'_> {
+    /// Region labels (feature + 1, or 0) per leaf. A boundary cell is labelled from its record;
+    /// any other leaf takes the label its pusher pushes: the earlier leaf whose east or north
+    /// link reaches it. (For a cut cell the stored label is its E piece's; its triangles take
+    /// theirs from the record.)
+    ///
+    /// In parallel over chunks of the Morton order: within a chunk labels are pushed along the
+    /// links in order; a leaf whose pusher lies in an earlier chunk finds that pusher (the leaf
+    /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
+    /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
+    ///
+    /// `recs` are the features' records, and (for a mesh domain) the domain's, whose labels
+    /// are then 1 inside the domain and 0 outside: one walk labels both, sharing the pushers.
+    pub(super) fn labels<const N: usize>(&self, recs: [Records<'_>; N]) -> Vec<[u32; N]> {
+        const PLACEHOLDER: u32 = 1 << 31;
+        let n = self.leaves.len();
+        let mut lab = vec![[0u32; N]; n];
+        let tables: Vec<Vec<(u32, usize)>> = lab
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(ci, labs)| {
+                let first = ci * CHUNK;
+                let end = first + labs.len();
+                let mut done = bitvec::bitvec![0; labs.len()];
+                let mut table: Vec<(u32, usize)> = Vec::new();
+                let mut cursors = recs.map(|r| r.cursor(self.leaves[first]));
+                for j in 0..labs.len() {
+                    let i = first + j;
+                    let k = self.leaves[i];
+                    let mut seeds = [None; N];
+                    for (s, seed) in seeds.iter_mut().enumerate() {
+                        *seed = recs[s].at(k, &mut cursors[s]).and_then(seed_labels);
+                    }
+                    // A leaf neither seeded nor pushed within the chunk asks its pusher.
+                    let pushed = if !done[j] && seeds.iter().any(Option::is_none) {
+                        self.pusher(i).map(|p| {
+                            table.push(p);
+                            PLACEHOLDER | (table.len() as u32 - 1)
+                        })
+                    } else {
+                        None
+                    };
+                    // The pieces touching the E and the N side.
+                    let (mut le, mut ln) = ([0u32; N], [0u32; N]);
+                    for s in 0..N {
+                        [le[s], ln[s]] = match seeds[s] {
+                            Some(seed) => seed,
+                            None if done[j] => [labs[j][s]; 2],
+                            None => [pushed.unwrap_or(0); 2], // 0: the leaf at the origin
+                        };
+                    }
+                    labs[j] = le;
+                    for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
+                        let t = t as usize;
+                        if t < end && !done[t - first] {
+                            labs[t - first] = l;
+                            done.set(t - first, true);
+                        }
+                    }
+                }
+                table
+            })
+            .collect();
+        // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
+        let mut resolved: Vec<Vec<[u32; N]>> = Vec::with_capacity(tables.len());
+        for table in &tables {
+            let r = table
+                .iter()
+                .map(|&(m, piece)| {
+                    let m = m as usize;
+                    std::array::from_fn(|s| {
+                        let v =
+                            Self::cut_piece(recs[s], self.leaves[m], piece).unwrap_or(lab[m][s]);
+                        if v & PLACEHOLDER != 0 {
+                            resolved[m / CHUNK][(v & !PLACEHOLDER) as usize][s]
+                        } else {
+                            v
+                        }
+                    })
+                })
+                .collect();
+            resolved.push(r);
+        }
+        lab.par_chunks_mut(CHUNK)
+            .zip(resolved.par_iter())
+            .for_each(|(labs, r)| {
+                for l in labs.iter_mut() {
+                    for (s, v) in l.iter_mut().enumerate() {
+                        if *v & PLACEHOLDER != 0 {
+                            *v = r[(*v & !PLACEHOLDER) as usize][s];
+                        }
+                    }
+                }
+            });
+        lab
+    }
+
+    /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E
+    /// piece, 1: its N piece): the leaf west of `i`'s SW cell if its east link is `i`, else the
+    /// leaf south of it (one of the two always is; see `docs/ALGORITHM.md`). `None` at the origin.
+    fn pusher(&self, i: usize) -> Option<(u32, usize)> {
+        let k = self.leaves[i];
+        let first = k.first_cell();
+        let w = first.neighbour(Dir::W).map(|c| gallop(self.leaves, i, c));
+        if let Some(m) = w.filter(|&m| self.east[m] as usize == i) {
+            return Some((m as u32, 0));
+        }
+        let s = first.neighbour(Dir::S).map(|c| gallop(self.leaves, i, c));
+        s.filter(|&m| self.north[m] as usize == i)
+            .map(|m| (m as u32, 1))
+    }
+
+    /// The label of piece `piece` (0: E, 1: N) of leaf `k` if it is a cut cell.
+    fn cut_piece(recs: Records<'_>, k: Key, piece: usize) -> Option<u32> {
+        recs.cut_at(k).and_then(seed_labels).map(|l| l[piece])
+    }
+}
