@@ -353,10 +353,9 @@ impl Reader<'_> {
                 let (Some(c), Some(e)) = (xy(node.child("center")), xy(node.child("end"))) else {
                     return;
                 };
+                // The radius in the footprint's frame; placing keeps distances.
+                let r = (e[0] - c[0]).hypot(e[1] - c[1]);
                 let c = pl(c);
-                let r = ((e[0] - xy(node.child("center")).unwrap_or(e)[0]).powi(2)
-                    + (e[1] - xy(node.child("center")).unwrap_or(e)[1]).powi(2))
-                .sqrt();
                 if r <= 0.0 {
                     return;
                 }
