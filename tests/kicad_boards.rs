@@ -173,3 +173,32 @@ fn regenerate_outline_sample() {
     let layout = aioc_100um().expect("the AIOC board in ../shared");
     std::fs::write(SAMPLE, geojson_with_domain(&layout)).unwrap();
 }
+
+#[test]
+fn every_copper_layer_of_both_boards_imports_validly() {
+    for (name, layers) in [
+        ("kicad/k1-aioc.kicad_pcb", &["F.Cu", "B.Cu"][..]),
+        (
+            "kicad/TinyFPGA-BX.kicad_pcb",
+            &["F.Cu", "In1.Cu", "In2.Cu", "B.Cu"][..],
+        ),
+    ] {
+        let Some(k) = shared(name) else { continue };
+        let text = std::fs::read_to_string(&k).unwrap();
+        let opts = KicadOptions {
+            layers: layers.iter().map(|s| s.to_string()).collect(),
+            grid_nm: 50_000,
+            nets: vec![],
+        };
+        let import = import_kicad(&text, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(import.layers.len(), layers.len());
+        for (layer, layout) in &import.layers {
+            validate_layout(layout).unwrap_or_else(|e| panic!("{name} {layer}: {e}"));
+            assert!(!layout.features().is_empty(), "{name} {layer}: no copper");
+        }
+        // The back layer meshes too, on the board outline.
+        let (_, back) = import.layers.last().unwrap();
+        let mesh = Mesh::from_layout(back).unwrap();
+        mesh.validate(back).unwrap();
+    }
+}
