@@ -269,7 +269,11 @@ pub(crate) fn rounded_rect(
 /// KiCad's trapezoid pad: a `w` × `h` rectangle whose sides are tilted by `delta` (`rect_delta`).
 pub(crate) fn trapezoid(w: f64, h: f64, delta: P) -> Vec<P> {
     let (hx, hy) = (w / 2.0, h / 2.0);
-    let (dx, dy) = (delta[0] / 2.0, delta[1] / 2.0);
+    // As KiCad does, a delta may not fold the trapezoid over.
+    let (dx, dy) = (
+        (delta[0] / 2.0).clamp(-hy, hy),
+        (delta[1] / 2.0).clamp(-hx, hx),
+    );
     vec![
         [-hx - dy, hy + dx],
         [hx + dy, hy - dx],
