@@ -419,3 +419,25 @@ fn a_circle_of_radius_20_is_a_staircase_that_hugs_it() {
     // The octagon breaks the SPEC's figures; the staircase is far closer.
     assert!(octagon_mean > 2.0 * mean);
 }
+
+#[test]
+fn a_trapezoid_with_45_degree_sides_is_exact() {
+    // 2 × 1 mm, rect_delta (0, 1): corners (±1.5, 0.5) and (±0.5, −0.5), so each slanted side
+    // moves 1 mm across over 1 mm of height: 45°. KiCad's wide side is its bottom (y down),
+    // which is also ours (y up).
+    let text = r#"(kicad_pcb (version 20221018)
+  (layers (0 "F.Cu" signal) (44 "Edge.Cuts" user))
+  (net 1 "T")
+  (gr_rect (start 100 100) (end 106.4 106.4) (layer "Edge.Cuts") (width 0.1))
+  (footprint "P" (layer "F.Cu") (at 103 103)
+    (pad "1" smd trapezoid (at 0 0) (size 2 1) (rect_delta 0 1) (layers "F.Cu") (net 1 "T"))))"#;
+    let imp = import(text, 100_000, &[]);
+    assert_eq!(
+        feature(&imp.layers[0].1, "T").polygons,
+        vec![Polygon::new(
+            vec![[15, 29], [45, 29], [35, 39], [25, 39]],
+            vec![]
+        )]
+    );
+    assert_eq!(imp.report.layers[0].approximated, 0);
+}
