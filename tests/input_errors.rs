@@ -954,6 +954,11 @@ fn real_boards_parse_and_validate() {
     for name in BOARDS {
         let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/boards")).join(name);
         if !path.exists() {
+            assert!(
+                std::env::var("MORTONMESH_REQUIRE_SHARED").as_deref() != Ok("1"),
+                "{} is missing and MORTONMESH_REQUIRE_SHARED=1",
+                path.display()
+            );
             eprintln!("note: {} is missing; skipped", path.display());
             continue;
         }

@@ -97,7 +97,7 @@ fn tinyfpga_front_copper_matches_the_reference() {
 
 const SAMPLE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/docs/examples/aioc_k1_fcu_100um_outline.geojson"
+    "/docs/examples/aioc_k1_fcu_100um.geojson"
 );
 
 /// The AIOC board's F.Cu on the 100 µm grid, as the bundled sample holds it.
@@ -158,7 +158,7 @@ fn the_outline_sample_is_the_import_of_the_aioc_board() {
     assert_eq!(
         sample,
         geojson_with_domain(&layout),
-        "docs/examples/aioc_k1_fcu_100um_outline.geojson is stale: regenerate it with \
+        "docs/examples/aioc_k1_fcu_100um.geojson is stale: regenerate it with \
          `cargo test --release --test kicad_boards -- --ignored regenerate`"
     );
     let read = mortonmesh::parse_layout(&sample).unwrap();

@@ -1,6 +1,6 @@
 //! The real boards of `../shared/boards` (copper layers of open-hardware PCBs) through the whole
 //! pipeline, each mesh checked by `Mesh::validate`. Skipped, with a note, where the folder is
-//! missing.
+//! missing, unless `MORTONMESH_REQUIRE_SHARED=1` (CI), which makes that a failure.
 
 use std::path::PathBuf;
 
@@ -11,6 +11,8 @@ fn board(name: &str) -> Option<PathBuf> {
     let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/boards")).join(name);
     if p.exists() {
         Some(p)
+    } else if std::env::var("MORTONMESH_REQUIRE_SHARED").is_ok_and(|v| v == "1") {
+        panic!("{} is missing and MORTONMESH_REQUIRE_SHARED=1", p.display());
     } else {
         println!("SKIPPED {name}: {} is missing", p.display());
         None
