@@ -211,30 +211,43 @@ impl Mesher {
         Ok((layout, mesh))
     }
 
+    /// [`Mesher::mesh_geojson`] on UTF-8 bytes; bytes that are not UTF-8 are an
+    /// [`InputErrorKind::NotUtf8`](crate::InputErrorKind::NotUtf8) error (with the offset of
+    /// the first bad byte), as the command line reports such a file.
+    pub fn mesh_geojson_bytes(&mut self, bytes: &[u8]) -> Result<(Layout, Mesh), MesherError> {
+        let text = utf8(bytes)?;
+        self.mesh_geojson(text)
+    }
+
     /// Reads and validates a GeoJSON layout file as the command line does: errors name the
-    /// file (`FILE: message`); a file that cannot be read, or is not UTF-8, is an
+    /// file (`FILE: message`); a file that cannot be read is an
     /// [`InputErrorKind::Io`](crate::InputErrorKind::Io) error with the command line's
-    /// `cannot read: ...` message.
+    /// `cannot read: ...` message, one that is not UTF-8 an
+    /// [`InputErrorKind::NotUtf8`](crate::InputErrorKind::NotUtf8) error.
     pub fn read_file(&mut self, path: &Path) -> Result<Layout, MesherError> {
-        let text = &mut self.scratch.text;
-        text.clear();
-        let read = std::fs::File::open(path).and_then(|mut f| f.read_to_string(text));
-        if let Err(e) = read {
-            // read_to_string's own message for bad UTF-8, as std::fs::read_to_string gives it.
-            return Err(
-                InputError::new(InputErrorKind::Io, format!("cannot read: {e}"))
-                    .with_file(path)
-                    .into(),
-            );
-        }
-        let text = &self.scratch.text;
-        let pool = &self.pool;
-        let parse = || parse_layout(text);
-        let layout = match pool {
-            Some(p) => p.install(parse),
-            None => parse(),
+        let mut bytes = std::mem::take(&mut self.scratch.text).into_bytes();
+        bytes.clear();
+        let read = std::fs::File::open(path).and_then(|mut f| f.read_to_end(&mut bytes));
+        let result = match read {
+            Err(e) => Err(InputError::new(
+                InputErrorKind::Io,
+                format!("cannot read: {e}"),
+            )),
+            Ok(_) => match utf8(&bytes) {
+                Err(e) => Err(e),
+                Ok(text) => {
+                    let parse = || parse_layout(text);
+                    match &self.pool {
+                        Some(p) => p.install(parse),
+                        None => parse(),
+                    }
+                }
+            },
         };
-        Ok(layout.map_err(|e| e.with_file(path))?)
+        // Keep the buffer for the next file (cleared, so it is valid UTF-8 whatever it held).
+        bytes.clear();
+        self.scratch.text = String::from_utf8(bytes).unwrap_or_default();
+        Ok(result.map_err(|e| e.with_file(path))?)
     }
 
     /// [`Mesher::read_file`], then [`Mesher::mesh_checked`] (a layout too large names the file).
@@ -263,6 +276,15 @@ impl Mesher {
             }
         })
     }
+}
+
+/// `bytes` as text, or the reader's [`InputErrorKind::NotUtf8`] error.
+fn utf8(bytes: &[u8]) -> Result<&str, InputError> {
+    std::str::from_utf8(bytes).map_err(|_| match String::from_utf8(bytes.to_vec()) {
+        Err(e) => InputError::from_utf8(&e),
+        // Unreachable: the same bytes were just refused.
+        Ok(_) => InputError::new(InputErrorKind::NotUtf8, "not UTF-8".into()),
+    })
 }
 
 /// The output format for a file name, as the bindings choose it: by extension (`.msh`, `.vtu`,

@@ -146,8 +146,20 @@ fn sample_program_meshes_the_bundled_board() {
         mesh.boundary_tags.len()
     );
     assert!(stdout.contains(&counts), "{stdout}\nwanted {counts}");
-    let half = (1u64 << mesh.size_log2) as f64 / 2.0;
-    let t = mesh.locate(half + 0.5, half + 0.25).unwrap();
+    let (lo, hi) = mesh
+        .vertices
+        .iter()
+        .fold(([u32::MAX; 2], [0; 2]), |(lo, hi), v| {
+            (
+                [lo[0].min(v[0]), lo[1].min(v[1])],
+                [hi[0].max(v[0]), hi[1].max(v[1])],
+            )
+        });
+    let x = f64::from(lo[0] + hi[0]) / 2.0 + 0.5;
+    let y = f64::from(lo[1] + hi[1]) / 2.0 + 0.25;
+    let t = mesh
+        .locate(x, y)
+        .expect("the middle of the sample board is on it");
     assert!(
         stdout.contains(&format!(
             "= triangle {t}, region {}",

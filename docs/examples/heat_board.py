@@ -107,7 +107,8 @@ def main():
         f"mean {T.mean():.2f} °C"
     )
 
-    fig, ax = plt.subplots(figsize=(7, 6.2), dpi=100)
+    span = m.vertices.max(axis=0).astype(float) - m.vertices.min(axis=0)
+    fig, ax = plt.subplots(figsize=(min(10.0, 2.2 + 5.0 * span[0] / max(span[1], 1.0)), 6.2), dpi=100)
     mm_xy = xy * 1e3
     tpc = ax.tripcolor(mm_xy[:, 0], mm_xy[:, 1], m.triangles, T, shading="gouraud", cmap="inferno")
     copper_edges = m.boundary_edges[m.boundary_tags != mm.BORDER_TAG]

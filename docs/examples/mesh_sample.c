@@ -35,14 +35,22 @@ int main(int argc, char **argv) {
     for (size_t e = 0; e < nb; e++) border += tags[e] == 0;
     printf("copper triangles: %zu, border edges: %zu\n", copper, border);
 
-    /* The triangle under the centre of the board, and one outside it. */
-    double x = mm_mesh_size(m) / 2.0 + 0.5, y = mm_mesh_size(m) / 2.0 + 0.25;
+    /* The triangle under the middle of the board's bounding box, and a point outside. */
+    uint32_t lo[2] = {UINT32_MAX, UINT32_MAX}, hi[2] = {0, 0};
+    for (size_t v = 0; v < nv; v++)
+        for (int k = 0; k < 2; k++) {
+            if (xy[2 * v + k] < lo[k]) lo[k] = xy[2 * v + k];
+            if (xy[2 * v + k] > hi[k]) hi[k] = xy[2 * v + k];
+        }
+    double x = (lo[0] + hi[0]) / 2.0 + 0.5, y = (lo[1] + hi[1]) / 2.0 + 0.25;
     int64_t t = mm_mesh_locate(m, x, y);
     if (t >= 0) {
         const uint32_t *v = tri + 3 * t;
         printf("locate(%.2f, %.2f) = triangle %lld, region %u, corners (%u,%u) (%u,%u) (%u,%u)\n", x, y,
                (long long)t, region[t], xy[2 * v[0]], xy[2 * v[0] + 1], xy[2 * v[1]],
                xy[2 * v[1] + 1], xy[2 * v[2]], xy[2 * v[2] + 1]);
+    } else {
+        printf("locate(%.2f, %.2f) = -1 (outside the board)\n", x, y);
     }
     printf("locate(-1, -1) = %lld\n", (long long)mm_mesh_locate(m, -1.0, -1.0));
 

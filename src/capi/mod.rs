@@ -362,11 +362,9 @@ pub unsafe extern "C" fn mm_mesh_geojson(
         // SAFETY: `len` bytes at `text`, by the contract.
         let bytes =
             unsafe { slice(text.cast::<u8>(), len) }.ok_or_else(|| usage("text is NULL"))?;
-        let text = std::str::from_utf8(bytes)
-            .map_err(|e| (MM_ERR_INPUT, format!("the input is not valid UTF-8: {e}")))?;
         // SAFETY: by the contract.
         let mut mesher = unsafe { mesher(opts) }?;
-        let (layout, mesh) = mesher.mesh_geojson(text).map_err(from_mesher)?;
+        let (layout, mesh) = mesher.mesh_geojson_bytes(bytes).map_err(from_mesher)?;
         // SAFETY: checked non-NULL by clear_out.
         unsafe { hand_out(out, layout, mesh) };
         Ok(())

@@ -291,14 +291,7 @@ fn mesh_geojson(
     let mut m = mesher(py, balance, threads)?;
     if let Ok(b) = text.cast::<PyBytes>() {
         let bytes = b.as_bytes();
-        let text = std::str::from_utf8(bytes).map_err(|e| {
-            input_error(
-                py,
-                "Json".into(),
-                format!("the input is not valid UTF-8: {e}"),
-            )
-        })?;
-        return hand_over(py, py.detach(|| m.mesh_geojson(text)));
+        return hand_over(py, py.detach(|| m.mesh_geojson_bytes(bytes)));
     }
     let text: String = text.extract()?;
     hand_over(py, py.detach(|| m.mesh_geojson(&text)))

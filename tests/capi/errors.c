@@ -82,7 +82,7 @@ int main(int argc, char **argv) {
 
     /* Bad UTF-8, bad options. */
     CHECK(mm_mesh_geojson("{\"a\xff\":1}", 8, NULL, &m, err, sizeof err) == MM_ERR_INPUT);
-    CHECK(strstr(err, "not valid UTF-8") != NULL);
+    CHECK(strstr(err, "not UTF-8 text: invalid byte at byte 3") != NULL);
     mm_options bad = {7, 0};
     CHECK(mm_mesh_geojson(good, strlen(good), &bad, &m, err, sizeof err) == MM_ERR_USAGE);
     CHECK(strstr(err, "mm_options.balance is 7") != NULL);

@@ -72,9 +72,19 @@ def rust_kinds():
     return set(re.findall(r"^    ([A-Z][A-Za-z]+),$", body, re.M))
 
 
+# Kinds only the KiCad importer raises (the Python package reads GeoJSON and rings only).
+KICAD_ONLY = {
+    "NotKicad", "SexprMalformed", "UnknownLayer", "NoOutline", "OutlineNotClosed", "BadGrid",
+    "BoardTooLarge", "ImportInvariant",
+}
+
+
 def test_every_kind_is_covered():
-    # Io is not a ValueError: a file that cannot be read raises OSError (test below).
-    assert rust_kinds() - {"Io"} == set(CASES), "add a case for each new InputErrorKind"
+    # Io is not a ValueError: a file that cannot be read raises OSError; NotUtf8 has its own
+    # test (its input is not text). Both below.
+    assert rust_kinds() - {"Io", "NotUtf8"} - KICAD_ONLY == set(CASES), (
+        "add a case for each new InputErrorKind (or list it as KiCad-only)"
+    )
 
 
 @pytest.mark.parametrize("kind", sorted(CASES))
@@ -103,9 +113,20 @@ def test_unreadable_files_are_oserrors(cli, tmp):
     with pytest.raises(OSError) as e:
         mm.mesh(missing)
     assert str(e.value) == run.stderr.strip()
+
+
+def test_not_utf8_equals_the_cli(cli, tmp):
+    data = b'{"type": "FeatureCollection", "size": 8, "features": [\xff]}'
+    path = tmp / "latin1.geojson"
+    path.write_bytes(data)
+    run = subprocess.run([str(cli), "check", str(path)], capture_output=True, text=True)
+    assert run.returncode == 2
     with pytest.raises(mm.InputError) as e:
-        mm.mesh_geojson(b"\xff")
-    assert "not valid UTF-8" in str(e.value)
+        mm.mesh(path)
+    assert e.value.kind == "NotUtf8" and str(e.value) == run.stderr.strip()
+    with pytest.raises(mm.InputError) as e:
+        mm.mesh_geojson(data)
+    assert e.value.kind == "NotUtf8" and f"{path}: {e.value}" == run.stderr.strip()
 
 
 # The geometric kinds through mesh_polygons: same kind and message as the GeoJSON.

@@ -1,0 +1,352 @@
+//! Float shapes → octilinear integer polygons that hug them, on the unit lattice.
+//!
+//! Every unit cell is cut by its two diagonals into four *quarters* (S, E, N, W). A shape
+//! covers a quarter when it holds the quarter's centroid (exact scanline sampling; centroids
+//! never lie on a lattice line or a lattice diagonal). Per cell, the covered quarters become a
+//! *piece*: nothing, the full cell, or one of the four half cells cut along a diagonal (three
+//! or four quarters → full, two adjacent → that half, two opposite → full so thin features
+//! survive, one → nothing). Pieces have integer corners, axis or diagonal sides, and the union
+//! of a net's pieces is an octilinear integer polygon set whose boundary stays within about
+//! half a unit of the true one: a staircase that follows curves, and the exact shape where
+//! the shape is itself octilinear on the lattice.
+//!
+//! Two closed pieces meet only at lattice points, so the output rules (disjoint nets, simple
+//! rings) are checked and repaired point by point: nets meeting at a point are merged, and a
+//! point where one net's pieces touch only at a corner (a pinch) is filled (or, where the
+//! outline forbids that, the smaller side is removed), until every point is clean. Then the
+//! boundary is traced into rings; all of it is exact integer work. This module paints and
+//! makes pieces; `repair.rs` cleans the lattice points and `trace.rs` traces the rings.
+
+/// Quarter bits of a cell's mask.
+pub(crate) const S: u8 = 1;
+pub(crate) const E: u8 = 2;
+pub(crate) const N: u8 = 4;
+pub(crate) const W: u8 = 8;
+/// The whole cell.
+pub(crate) const FULL: u8 = 15;
+
+/// No owner.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// The piece a set of covered quarters becomes (see the module doc).
+pub(crate) fn normalize(m: u8) -> u8 {
+    match m & FULL {
+        0 | 1 | 2 | 4 | 8 => 0,
+        3 | 6 | 12 | 9 => m & FULL,
+        _ => FULL,
+    }
+}
+
+pub(crate) fn is_piece(m: u8) -> bool {
+    matches!(m, 0 | 3 | 6 | 9 | 12 | FULL)
+}
+
+/// Union-find over net ids, with path halving.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Groups {
+    parent: Vec<u32>,
+}
+
+impl Groups {
+    pub(crate) fn new(n: usize) -> Groups {
+        Groups {
+            parent: (0..n as u32).collect(),
+        }
+    }
+
+    /// A new singleton group; returns its id.
+    pub(crate) fn add(&mut self) -> u32 {
+        let id = self.parent.len() as u32;
+        self.parent.push(id);
+        id
+    }
+
+    pub(crate) fn find(&mut self, mut x: u32) -> u32 {
+        while let Some(&p) = self.parent.get(x as usize) {
+            if p == x {
+                break;
+            }
+            let gp = self.parent.get(p as usize).copied().unwrap_or(p);
+            self.parent[x as usize] = gp;
+            x = gp;
+        }
+        x
+    }
+
+    /// Joins the groups of `a` and `b`; true if they were apart.
+    pub(crate) fn union(&mut self, a: u32, b: u32) -> bool {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra == rb || ra as usize >= self.parent.len() || rb as usize >= self.parent.len() {
+            return false;
+        }
+        let (lo, hi) = (ra.min(rb), ra.max(rb));
+        self.parent[hi as usize] = lo;
+        true
+    }
+}
+
+/// Per quarter of each cell of a `w` × `h` lattice, the net painted there.
+pub(crate) struct Raster {
+    pub(crate) w: usize,
+    pub(crate) h: usize,
+    owner: Vec<u32>,
+}
+
+/// Sample rows of a cell row: (y offset, quarter bits and x offsets sampled on it).
+const ROWS: [(f64, [(f64, u8); 2]); 3] = [
+    (1.0 / 6.0, [(0.5, S), (0.5, S)]),
+    (0.5, [(1.0 / 6.0, W), (5.0 / 6.0, E)]),
+    (5.0 / 6.0, [(0.5, N), (0.5, N)]),
+];
+
+fn bit_index(b: u8) -> usize {
+    match b {
+        S => 0,
+        E => 1,
+        N => 2,
+        _ => 3,
+    }
+}
+
+/// What painting one shape did.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Painted {
+    /// Quarters it covers inside the lattice.
+    pub(crate) quarters: usize,
+    /// Of those, quarters outside the limit (the outline); at least 1 if the shape reaches
+    /// past the lattice.
+    pub(crate) outside: usize,
+}
+
+impl Raster {
+    pub(crate) fn new(w: usize, h: usize) -> Raster {
+        Raster {
+            w,
+            h,
+            owner: vec![NONE; 4 * w * h],
+        }
+    }
+
+    /// Paints the even-odd fill of `rings` (unit coordinates) with net `id`; a quarter that
+    /// another net holds already joins the two nets in `groups` (their copper overlaps).
+    /// `limit` (cell masks of the outline) only counts what lies outside it.
+    pub(crate) fn paint(
+        &mut self,
+        rings: &[Vec<[f64; 2]>],
+        id: u32,
+        groups: &mut Groups,
+        limit: Option<&[u8]>,
+    ) -> Painted {
+        let mut out = Painted::default();
+        let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for r in rings {
+            for p in r {
+                ylo = ylo.min(p[1]);
+                yhi = yhi.max(p[1]);
+                xlo = xlo.min(p[0]);
+                xhi = xhi.max(p[0]);
+            }
+        }
+        // Reaching past the lattice by more than a sample's offset is reaching outside the
+        // outline (the lattice is the outline's bounding box).
+        let m = 1.0 / 6.0;
+        if xlo < -m || ylo < -m || xhi > self.w as f64 + m || yhi > self.h as f64 + m {
+            out.outside += 1;
+        }
+        if !(ylo.is_finite() && yhi.is_finite()) || yhi < 0.0 || ylo > self.h as f64 {
+            return out;
+        }
+        let j0 = ylo.floor().max(0.0) as usize;
+        let j1 = (yhi.floor().max(0.0) as usize).min(self.h.saturating_sub(1));
+        if j0 > j1 {
+            return out;
+        }
+        let nrows = 3 * (j1 - j0 + 1);
+        let mut xs: Vec<Vec<f64>> = vec![Vec::new(); nrows];
+        for r in rings {
+            let n = r.len();
+            for k in 0..n {
+                let (a, b) = (r[k], r[(k + 1) % n]);
+                let (lo, hi) = if a[1] <= b[1] { (a, b) } else { (b, a) };
+                if hi[1] - lo[1] <= 0.0 {
+                    continue;
+                }
+                let ja = (lo[1].floor().max(j0 as f64) as usize).max(j0);
+                let jb = (hi[1].floor().max(0.0) as usize).min(j1);
+                for j in ja..=jb {
+                    for (t, row) in ROWS.iter().enumerate() {
+                        let ys = j as f64 + row.0;
+                        if lo[1] <= ys && ys < hi[1] {
+                            let x = lo[0] + (ys - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1]);
+                            xs[3 * (j - j0) + t].push(x);
+                        }
+                    }
+                }
+            }
+        }
+        let w = self.w as f64;
+        for (k, row) in xs.iter_mut().enumerate() {
+            if row.len() < 2 {
+                continue;
+            }
+            row.sort_by(f64::total_cmp);
+            let j = j0 + k / 3;
+            let samples = &ROWS[k % 3].1;
+            let distinct = if k % 3 == 1 { 2 } else { 1 };
+            for pair in row.chunks_exact(2) {
+                let (xa, xb) = (pair[0], pair[1]);
+                for &(dx, bit) in &samples[..distinct] {
+                    // Cells i with xa < i + dx < xb.
+                    let i0 = (xa - dx).floor() + 1.0;
+                    let i1 = (xb - dx).ceil() - 1.0;
+                    let (i0, i1) = (i0.max(0.0), i1.min(w - 1.0));
+                    if i0 > i1 {
+                        continue;
+                    }
+                    for i in i0 as usize..=i1 as usize {
+                        let cell = j * self.w + i;
+                        let q = 4 * cell + bit_index(bit);
+                        out.quarters += 1;
+                        if limit.is_some_and(|l| l[cell] & bit == 0) {
+                            out.outside += 1;
+                        }
+                        let o = self.owner[q];
+                        if o == NONE {
+                            self.owner[q] = id;
+                        } else if o != id {
+                            groups.union(o, id);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Turns quarters into pieces, one net group per cell: groups whose pieces share a cell
+    /// meet there, and are joined.
+    pub(crate) fn pieces(&self, groups: &mut Groups) -> Cells {
+        let n = self.w * self.h;
+        let mut cells = Cells {
+            w: self.w,
+            h: self.h,
+            mask: vec![0; n],
+            root: vec![NONE; n],
+        };
+        loop {
+            let mut joined = false;
+            for c in 0..n {
+                let q = &self.owner[4 * c..4 * c + 4];
+                if q.iter().all(|&o| o == NONE) {
+                    continue;
+                }
+                let mut by: [(u32, u8); 4] = [(NONE, 0); 4];
+                let mut k = 0;
+                for (qi, bit) in [S, E, N, W].into_iter().enumerate() {
+                    let o = self.owner[4 * c + qi];
+                    if o == NONE {
+                        continue;
+                    }
+                    let r = groups.find(o);
+                    match by[..k].iter_mut().find(|e| e.0 == r) {
+                        Some(e) => e.1 |= bit,
+                        None => {
+                            by[k] = (r, bit);
+                            k += 1;
+                        }
+                    }
+                }
+                // The groups whose quarters make a piece here (at most four, no allocation).
+                let mut live: [(u32, u8); 4] = [(NONE, 0); 4];
+                let mut nl = 0;
+                for &e in &by[..k] {
+                    if normalize(e.1) != 0 {
+                        live[nl] = e;
+                        nl += 1;
+                    }
+                }
+                match &live[..nl] {
+                    [] => {
+                        cells.mask[c] = 0;
+                        cells.root[c] = NONE;
+                    }
+                    [(r, m)] => {
+                        cells.mask[c] = normalize(*m);
+                        cells.root[c] = *r;
+                    }
+                    [(r, _), rest @ ..] => {
+                        for (o, _) in rest {
+                            joined |= groups.union(*r, *o);
+                        }
+                        let all = by[..k].iter().fold(0, |a, e| a | e.1);
+                        cells.mask[c] = normalize(all);
+                        cells.root[c] = groups.find(*r);
+                    }
+                }
+            }
+            if !joined {
+                return cells;
+            }
+        }
+    }
+}
+
+/// A traced component: its net group and rings (outer first, then holes).
+pub(crate) type Component = (u32, Vec<Vec<[i64; 2]>>);
+
+/// One piece per cell: its mask (see [`normalize`]) and net group.
+#[derive(Clone, Debug)]
+pub(crate) struct Cells {
+    pub(crate) w: usize,
+    pub(crate) h: usize,
+    pub(crate) mask: Vec<u8>,
+    pub(crate) root: Vec<u32>,
+}
+
+impl Cells {
+    pub(crate) fn cell(&self, x: i64, y: i64) -> Option<usize> {
+        (x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h)
+            .then(|| y as usize * self.w + x as usize)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_of_quarters() {
+        assert_eq!(normalize(S | E | N), FULL);
+        assert_eq!(normalize(S | N), FULL);
+        assert_eq!(normalize(S | E), S | E);
+        assert_eq!(normalize(W), 0);
+    }
+
+    #[test]
+    fn a_checkerboard_pinch_is_filled() {
+        let mut cells = Cells {
+            w: 2,
+            h: 2,
+            mask: vec![FULL, 0, 0, FULL],
+            root: vec![0, NONE, NONE, 0],
+        };
+        let mut g = Groups::new(1);
+        let r = cells.repair(&mut g, None);
+        assert_eq!(r.filled, 1);
+        let rings = cells.trace(&mut g).unwrap();
+        assert_eq!(rings.len(), 1);
+        assert_eq!(rings[0].1.len(), 1);
+    }
+
+    #[test]
+    fn a_half_cell_square_traces_to_a_triangle() {
+        let mut r = Raster::new(2, 2);
+        let mut g = Groups::new(1);
+        r.paint(&[vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]], 0, &mut g, None);
+        let mut cells = r.pieces(&mut g);
+        cells.repair(&mut g, None);
+        let rings = cells.trace(&mut g).unwrap();
+        assert_eq!(rings, vec![(0, vec![vec![[0, 0], [2, 0], [2, 2]]])]);
+    }
+}
