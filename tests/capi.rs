@@ -3,8 +3,9 @@
 //! `tests/capi/errors.c` walks every error path, with input messages equal to the CLI's.
 //!
 //! The static library is the one cargo built for this very test run (the crate types include
-//! `staticlib`, so `cargo test --release` leaves `target/release/libmortonmesh.a`); it is found
-//! beside the test binary, so no cargo is run from here.
+//! `staticlib`: `cargo test --release` leaves it in `target/release/deps/`, `cargo build
+//! --release` in `target/release/`); it is found beside the test binary, so no cargo is run
+//! from here.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -86,12 +87,17 @@ fn scratch(name: &str) -> PathBuf {
 
 /// Compiles C sources against the static library; `None` (and a note) if there is no `cc`.
 fn compile(sources: &[&Path], out: &Path) -> Option<PathBuf> {
-    let lib = profile_dir().join("libmortonmesh.a");
-    assert!(
-        lib.exists(),
-        "{} is missing: the crate types must include staticlib",
-        lib.display()
-    );
+    // `cargo build` puts the library in target/<profile>; `cargo test` leaves it in deps/.
+    let dir = profile_dir();
+    let lib = [dir.join("libmortonmesh.a"), dir.join("deps/libmortonmesh.a")]
+        .into_iter()
+        .find(|p| p.exists())
+        .unwrap_or_else(|| {
+            panic!(
+                "libmortonmesh.a is in neither {} nor its deps/: the crate types must include staticlib",
+                dir.display()
+            )
+        });
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let status = Command::new(&cc)
         .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-O1"])

@@ -191,12 +191,10 @@ pub(crate) fn emit_leaf(
         }
         let start = sides[side].0;
         let here = d.inside(side);
-        let halves = match v.mids[side] {
-            Some(m) => [(start, m, bit), (m, end, bit + 1)],
-            None => [(start, end, bit), (start, start, 8)],
-        };
-        for (a, b, bit) in halves {
-            if bit < 8 && here != (d.across & (1 << bit) != 0) {
+        let whole = [(start, end, bit)];
+        let halves = v.mids[side].map(|m| [(start, m, bit), (m, end, bit + 1)]);
+        for &(a, b, bit) in halves.as_ref().map_or(&whole[..], |h| &h[..]) {
+            if here != (d.across & (1 << bit) != 0) {
                 directed(a, b, here);
             }
         }

@@ -288,10 +288,10 @@ pub struct MeshTimes {
     pub records: f64,
     /// East and north links, finer and border flags.
     pub links: f64,
-    /// Region labels along Morton order.
+    /// Region labels along Morton order (and the domain's, in the same walk).
     pub labels: f64,
-    /// With a domain: its labels, which pieces of each leaf are inside, and dropping the
-    /// vertices left outside.
+    /// With a domain: which pieces of each leaf are inside it, and dropping the vertices left
+    /// outside (its labels are in `labels`, walked with the features').
     pub domain: f64,
     /// Per-leaf counts and their prefix sums.
     pub counts: f64,

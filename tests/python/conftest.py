@@ -13,7 +13,10 @@ SAMPLE = ROOT / "docs" / "examples" / "aioc_k1_fcu_100um.geojson"
 
 
 def _artifact(env, name):
-    p = pathlib.Path(os.environ.get(env) or ROOT / "target" / "release" / name)
+    release = ROOT / "target" / "release"
+    # `cargo test` leaves the library's artifacts in deps/ only; `cargo build` copies them up.
+    found = [q for q in (release / name, release / "deps" / name) if q.exists()]
+    p = pathlib.Path(os.environ.get(env) or (found[0] if found else release / name))
     if not p.exists():
         if os.environ.get("CI"):
             pytest.fail(f"{p} is missing: run cargo build --release first")
