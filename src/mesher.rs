@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::io::Format;
 use crate::layout::geom::Layout;
 use crate::layout::{parse_layout, InputError, InputErrorKind};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, MeshScratch};
 use crate::tree::{Balance, LinearTree};
 
 /// The longest total perimeter (grid units, as [`Layout::perimeter_steps`] counts it) that
@@ -79,11 +79,12 @@ pub enum MesherError {
 }
 
 /// Buffers kept from one call to the next: the text of the last input file (so a batch of
-/// files reads into one allocation). The passes of the engine allocate their own today; as
-/// they learn to reuse buffers, those buffers move here, without a change to [`Mesher`]'s API.
+/// files reads into one allocation) and the mesh pass's per-leaf working buffers. (The tree's
+/// build and balance still allocate their own.)
 #[derive(Debug, Default)]
 struct Scratch {
     text: String,
+    mesh: MeshScratch,
 }
 
 /// Meshes layouts one after another with fixed options, on a fixed thread pool.
@@ -166,10 +167,13 @@ impl Mesher {
     /// valid ones); there is no size limit here, see [`Mesher::check_size`].
     pub fn mesh(&mut self, layout: &Layout) -> Result<Mesh, Error> {
         let balance = self.balance;
-        self.run(|| {
+        let mut scratch = std::mem::take(&mut self.scratch.mesh);
+        let mesh = self.run(|| {
             let tree = LinearTree::from_layout(layout).balance(balance);
-            Mesh::from_tree(layout, &tree)
-        })
+            Mesh::from_tree_in(layout, &tree, &mut scratch).map(|(mesh, _)| mesh)
+        });
+        self.scratch.mesh = scratch;
+        mesh
     }
 
     /// Refuses a layout whose boundaries are longer than [`MAX_PERIMETER`] (its mesh would not

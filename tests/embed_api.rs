@@ -489,3 +489,22 @@ fn mesher_errors() {
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(path.parent().unwrap());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(60))]
+
+    /// One mesher, reusing its buffers across boards of every size, with and without a domain,
+    /// gives each board the mesh a fresh pipeline gives it.
+    #[test]
+    fn a_reused_mesher_meshes_each_board_as_new(
+        ls in prop::collection::vec(prop_oneof![arb_layout(6, 10), arb_domain_layout(6, 10)], 1..6)
+    ) {
+        let mut mesher = Mesher::default();
+        let mut big = mortonmesh::board(9, 40, 3);
+        for l in ls.iter().chain([&big]).chain(ls.iter().rev()) {
+            prop_assert_eq!(mesher.mesh(l).unwrap(), Mesh::from_layout(l).unwrap());
+        }
+        big = mortonmesh::Layout::empty(0).unwrap();
+        prop_assert_eq!(mesher.mesh(&big).unwrap(), Mesh::from_layout(&big).unwrap());
+    }
+}

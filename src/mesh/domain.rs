@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 use rayon::prelude::*;
 
 use crate::mesh::boundary::{E, N, S, W};
+use crate::mesh::links::reset;
 use crate::mesh::{split_slices, Ctx, LeafDomain, Mesh, Records, BORDER, CHUNK, FINER};
 
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
@@ -24,8 +25,8 @@ const SLASH: u8 = 32;
 impl Ctx<'_> {
     /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`].
     /// `labels[i][1]` is the domain's label of leaf `i` (the E piece's for a cut cell).
-    pub(super) fn domain_sides(&self, recs: Records<'_>, labels: &[[u32; 2]]) -> Vec<u8> {
-        let mut out = vec![0u8; self.leaves.len()];
+    pub(super) fn domain_sides(&self, recs: Records<'_>, labels: &[[u32; 2]], out: &mut Vec<u8>) {
+        reset(out, self.leaves.len(), 0);
         out.par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(ci, part)| {
@@ -56,13 +57,12 @@ impl Ctx<'_> {
                     };
                 }
             });
-        out
     }
 
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
     /// pieces' sides of every leaf and of the leaves across its E and N sides.
-    pub(super) fn domain_leaves(&self, dsides: &[u8]) -> Vec<u16> {
-        let mut out = vec![0u16; self.leaves.len()];
+    pub(super) fn domain_leaves(&self, dsides: &[u8], out: &mut Vec<u16>) {
+        reset(out, self.leaves.len(), 0);
         out.par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(ci, part)| {
@@ -100,7 +100,6 @@ impl Ctx<'_> {
                     .pack();
                 }
             });
-        out
     }
 
     /// What the domain does at leaf `i`, for the emitter.

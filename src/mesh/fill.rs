@@ -12,6 +12,7 @@ use crate::error::Error;
 use crate::key::MAX_LEVEL;
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
+use crate::mesh::links::reset;
 use crate::mesh::{
     emit_leaf, input_sides, offsets, split_slices, Ctx, LeafVertices, Mesh, Sink, BORDER, CHUNK,
     FINER,
@@ -82,6 +83,13 @@ pub(super) struct Plan {
     nl: usize,
 }
 
+impl Plan {
+    /// The vertex bases' buffer, for reuse.
+    pub(super) fn into_vbase(self) -> Vec<u32> {
+        self.vbase
+    }
+}
+
 impl Ctx<'_> {
     #[inline]
     fn owned(&self, i: usize) -> Owned {
@@ -136,9 +144,9 @@ impl Ctx<'_> {
     }
 
     /// The count pass. Errors if the tree is not an edge-balanced refinement of the layout's.
-    pub(super) fn plan(&self) -> Result<Plan, Error> {
+    pub(super) fn plan(&self, mut vbase: Vec<u32>) -> Result<Plan, Error> {
         let n = self.leaves.len();
-        let mut vbase = vec![0u32; n];
+        reset(&mut vbase, n, 0);
         let totals: Vec<[u32; 4]> = vbase
             .par_chunks_mut(CHUNK)
             .enumerate()

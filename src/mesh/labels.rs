@@ -3,6 +3,7 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
+use crate::mesh::links::reset;
 use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
 use crate::tree::gallop;
 
@@ -19,10 +20,10 @@ impl Ctx<'_> {
     ///
     /// `recs` are the features' records, and (for a mesh domain) the domain's, whose labels
     /// are then 1 inside the domain and 0 outside: one walk labels both, sharing the pushers.
-    pub(super) fn labels<const N: usize>(&self, recs: [Records<'_>; N]) -> Vec<[u32; N]> {
+    pub(super) fn labels<const N: usize>(&self, recs: [Records<'_>; N], lab: &mut Vec<[u32; N]>) {
         const PLACEHOLDER: u32 = 1 << 31;
         let n = self.leaves.len();
-        let mut lab = vec![[0u32; N]; n];
+        reset(lab, n, [0u32; N]);
         let tables: Vec<Vec<(u32, usize)>> = lab
             .par_chunks_mut(CHUNK)
             .enumerate()
@@ -100,7 +101,6 @@ impl Ctx<'_> {
                     }
                 }
             });
-        lab
     }
 
     /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E

@@ -14,6 +14,7 @@ use crate::mesh::{BORDER, CHUNK, FINER, NONE};
 use crate::tree::gallop;
 
 /// What the links pass finds, per leaf.
+#[derive(Debug, Default)]
 pub(super) struct Links {
     /// The leaf holding the cell east of the leaf's SW corner, [`NONE`] at the border of Q.
     pub east: Vec<u32>,
@@ -23,18 +24,30 @@ pub(super) struct Links {
     pub flags: Vec<u8>,
 }
 
-/// The links of the leaves; an error if two edge-neighbours differ by more than one level.
-pub(super) fn links(leaves: &[Key]) -> Result<Links, Error> {
+/// Fills `into` with the links of the leaves (its buffers reused); an error if two
+/// edge-neighbours differ by more than one level.
+pub(super) fn links(
+    leaves: &[Key],
+    into: &mut Links,
+    theirs: &mut Vec<AtomicU8>,
+) -> Result<(), Error> {
     let n = leaves.len();
-    let flags: Vec<AtomicU8> = (0..n).map(|_| AtomicU8::new(0)).collect();
-    let mut east = vec![NONE; n];
-    let mut north = vec![NONE; n];
+    let Links { east, north, flags } = into;
+    reset(east, n, NONE);
+    reset(north, n, NONE);
+    reset(flags, n, 0);
+    // Flags a leaf sets on a coarser neighbour, which may lie in another chunk.
+    theirs.truncate(n);
+    theirs.iter().for_each(|t| t.store(0, Relaxed));
+    theirs.resize_with(n, || AtomicU8::new(0));
+    let theirs = &theirs[..];
     let unbalanced = AtomicBool::new(false);
     east.par_chunks_mut(CHUNK)
         .zip(north.par_chunks_mut(CHUNK))
+        .zip(flags.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(ci, (es, ns))| {
-            for (j, (e, no)) in es.iter_mut().zip(ns.iter_mut()).enumerate() {
+        .for_each(|(ci, ((es, ns), fs))| {
+            for (j, ((e, no), f)) in es.iter_mut().zip(ns.iter_mut()).zip(fs).enumerate() {
                 let i = ci * CHUNK + j;
                 let k = leaves[i];
                 let l = k.level();
@@ -44,7 +57,7 @@ pub(super) fn links(leaves: &[Key]) -> Result<Links, Error> {
                         own |= BORDER[side];
                     }
                 }
-                for (d, link, mine, theirs) in [
+                for (d, link, mine, other) in [
                     (Dir::E, &mut *e, FINER[E], FINER[W]),
                     (Dir::N, &mut *no, FINER[N], FINER[S]),
                 ] {
@@ -60,7 +73,7 @@ pub(super) fn links(leaves: &[Key]) -> Result<Links, Error> {
                         if lt > l {
                             own |= mine;
                         } else if lt < l {
-                            flags[t].fetch_or(theirs, Relaxed);
+                            theirs[t].fetch_or(other, Relaxed);
                         }
                         if lt.abs_diff(l) > 1 {
                             unbalanced.store(true, Relaxed);
@@ -69,14 +82,25 @@ pub(super) fn links(leaves: &[Key]) -> Result<Links, Error> {
                         own |= if d == Dir::E { BORDER[E] } else { BORDER[N] };
                     }
                 }
-                if own != 0 {
-                    flags[i].fetch_or(own, Relaxed);
-                }
+                *f = own;
             }
         });
     if unbalanced.into_inner() {
         return Err(Error::InvalidTree("the tree is not edge-balanced".into()));
     }
-    let flags: Vec<u8> = flags.into_iter().map(AtomicU8::into_inner).collect();
-    Ok(Links { east, north, flags })
+    flags
+        .par_chunks_mut(CHUNK)
+        .zip(theirs.par_chunks(CHUNK))
+        .for_each(|(fs, ts)| {
+            fs.iter_mut()
+                .zip(ts)
+                .for_each(|(f, t)| *f |= t.load(Relaxed))
+        });
+    Ok(())
+}
+
+/// `v` as `n` copies of `value`, in its own allocation where it is large enough.
+pub(super) fn reset<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
+    v.clear();
+    v.resize(n, value);
 }

@@ -201,6 +201,15 @@ impl Mesh {
 
     /// [`Mesh::from_tree`], also giving the time each pass took (for benchmarks).
     pub fn from_tree_timed(layout: &Layout, tree: &LinearTree) -> Result<(Mesh, MeshTimes), Error> {
+        Mesh::from_tree_in(layout, tree, &mut MeshScratch::default())
+    }
+
+    /// [`Mesh::from_tree_timed`] with its working buffers taken from, and left in, `scratch`.
+    pub(crate) fn from_tree_in(
+        layout: &Layout,
+        tree: &LinearTree,
+        scratch: &mut MeshScratch,
+    ) -> Result<(Mesh, MeshTimes), Error> {
         if tree.size_log2() != layout.size_log2() {
             return Err(Error::InvalidTree(format!(
                 "tree domain 2^{} differs from layout domain 2^{}",
@@ -230,7 +239,9 @@ impl Mesh {
         let dcells = dom_layout.as_ref().map(boundary_cells);
         lap(&mut times.records);
 
-        let Links { east, north, flags } = links(leaves)?;
+        let mut found = std::mem::take(&mut scratch.links);
+        links(leaves, &mut found, &mut scratch.theirs)?;
+        let Links { east, north, flags } = found;
         lap(&mut times.links);
         let mut ctx = Ctx {
             leaves,
@@ -245,33 +256,45 @@ impl Mesh {
             east,
             north,
             flags,
-            dleaf: Vec::new(),
+            dleaf: std::mem::take(&mut scratch.dleaf),
         };
 
         // Labels along Morton order: [piece touching E side, piece touching N side]. With a
         // domain, which pieces of each leaf lie inside it, from the domain's own labels.
         // (One walk labels both.)
-        let mut mesh = match ctx.domain {
+        let vbase = std::mem::take(&mut scratch.vbase);
+        let (mut mesh, plan) = match ctx.domain {
             None => {
-                let labels = ctx.labels([ctx.copper]);
+                ctx.labels([ctx.copper], &mut scratch.labels1);
                 lap(&mut times.labels);
-                let plan = ctx.plan()?;
+                let plan = ctx.plan(vbase)?;
                 lap(&mut times.counts);
-                ctx.fill(layout, &plan, &labels)
+                (ctx.fill(layout, &plan, &scratch.labels1), plan)
             }
             Some(recs) => {
-                let labels = ctx.labels([ctx.copper, recs]);
+                ctx.labels([ctx.copper, recs], &mut scratch.labels2);
                 lap(&mut times.labels);
-                let dsides = ctx.domain_sides(recs, &labels);
-                ctx.dleaf = ctx.domain_leaves(&dsides);
+                ctx.domain_sides(recs, &scratch.labels2, &mut scratch.dsides);
+                let mut dleaf = std::mem::take(&mut ctx.dleaf);
+                ctx.domain_leaves(&scratch.dsides, &mut dleaf);
+                ctx.dleaf = dleaf;
                 lap(&mut times.domain);
-                let plan = ctx.plan()?;
+                let plan = ctx.plan(vbase)?;
                 lap(&mut times.counts);
-                ctx.fill(layout, &plan, &labels)
+                (ctx.fill(layout, &plan, &scratch.labels2), plan)
             }
         };
         lap(&mut times.fill);
-        if ctx.domain.is_some() {
+        // The buffers go back for the next call.
+        scratch.vbase = plan.into_vbase();
+        let domain = ctx.domain.is_some();
+        scratch.dleaf = ctx.dleaf;
+        scratch.links = Links {
+            east: ctx.east,
+            north: ctx.north,
+            flags: ctx.flags,
+        };
+        if domain {
             let mut t = 0.0;
             mesh.drop_unused_vertices();
             lap(&mut t);
@@ -279,6 +302,20 @@ impl Mesh {
         }
         Ok((mesh, times))
     }
+}
+
+/// The mesh pass's working buffers (per leaf: links, flags, labels, vertex bases, what the
+/// domain does), kept from one call to the next by a [`crate::Mesher`] so that a batch of
+/// boards reuses their allocations instead of faulting in fresh memory for each.
+#[derive(Debug, Default)]
+pub(crate) struct MeshScratch {
+    links: Links,
+    theirs: Vec<std::sync::atomic::AtomicU8>,
+    labels1: Vec<[u32; 1]>,
+    labels2: Vec<[u32; 2]>,
+    vbase: Vec<u32>,
+    dsides: Vec<u8>,
+    dleaf: Vec<u16>,
 }
 
 /// Seconds each pass of [`Mesh::from_tree_timed`] took.
