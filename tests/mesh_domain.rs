@@ -302,3 +302,38 @@ fn writers_name_the_substrate_and_draw_only_the_domain() {
         .unwrap()
         .contains("2 1 \"substrate\""));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(150))]
+
+    /// Layouts whose copper crosses or leaves the domain are refused by the validator; the
+    /// engines, given them anyway, neither panic nor loop (whatever they make of them).
+    #[test]
+    fn invalid_domain_layouts_never_panic(
+        l in arb_layout(6, 10),
+        kind in 0u8..8,
+        p in prop::array::uniform6(any::<u16>()),
+    ) {
+        prop_assume!(l.size_log2() >= 1);
+        let dom = domain_polygons(l.size_log2(), kind, p);
+        let l = l.with_domain(dom).unwrap();
+        let _ = mortonmesh::validate_layout(&l);
+        let t = LinearTree::from_layout(&l).balance(Balance::Edge);
+        if let Ok(m) = Mesh::from_tree(&l, &t) {
+            let _ = m.validate(&l);
+        }
+        let mut pt = PointerTree::from_layout(&l);
+        pt.balance(Balance::Edge);
+        let _ = pt.mesh(&l);
+    }
+}
+
+#[test]
+fn unit_square_domain() {
+    let l = Layout::empty(0).unwrap().with_domain(vec![Polygon::rect(0, 0, 1, 1)]).unwrap();
+    let m = mesh_both(&l);
+    assert_eq!(m.triangle_count(), 2);
+    let tri = Layout::empty(1).unwrap().with_domain(vec![Polygon::new(vec![[0, 0], [2, 0], [0, 2]], vec![])]).unwrap();
+    let m = mesh_both(&tri);
+    assert_eq!(area2(&m), 4);
+}
