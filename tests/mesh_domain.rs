@@ -330,10 +330,16 @@ proptest! {
 
 #[test]
 fn unit_square_domain() {
-    let l = Layout::empty(0).unwrap().with_domain(vec![Polygon::rect(0, 0, 1, 1)]).unwrap();
+    let l = Layout::empty(0)
+        .unwrap()
+        .with_domain(vec![Polygon::rect(0, 0, 1, 1)])
+        .unwrap();
     let m = mesh_both(&l);
     assert_eq!(m.triangle_count(), 2);
-    let tri = Layout::empty(1).unwrap().with_domain(vec![Polygon::new(vec![[0, 0], [2, 0], [0, 2]], vec![])]).unwrap();
+    let tri = Layout::empty(1)
+        .unwrap()
+        .with_domain(vec![Polygon::new(vec![[0, 0], [2, 0], [0, 2]], vec![])])
+        .unwrap();
     let m = mesh_both(&tri);
     assert_eq!(area2(&m), 4);
 }
