@@ -422,12 +422,26 @@ fn check_and_bench_report() {
     }
     assert_eq!(v["engine"], "linear");
     assert_eq!(v["repeat"], 2);
+    // The linear mesh phase, pass by pass; the passes add up to (about) the phase.
+    let passes = ["records", "links", "labels", "domain", "counts", "fill"];
+    let sum: f64 = passes
+        .iter()
+        .map(|k| v["seconds"]["mesh_passes"][k].as_f64().unwrap_or(f64::NAN))
+        .sum();
+    let mesh = v["seconds"]["mesh"].as_f64().unwrap();
+    assert!(sum <= mesh * 1.5 + 1e-4 && sum.is_finite(), "{out}");
     let (code, out, _) =
         run(bin()
             .current_dir(&d)
             .args(["bench", "b.geojson", "--engine", "pointer"]));
     assert_eq!(code, 0);
     assert!(out.contains("total"), "{out}");
+    assert!(
+        !out.contains("records"),
+        "the pointer engine has no passes: {out}"
+    );
+    let (_, out, _) = run(bin().current_dir(&d).args(["bench", "b.geojson"]));
+    assert!(out.contains("    fill"), "{out}");
 }
 
 #[test]

@@ -10,7 +10,7 @@ use serde::Serialize;
 use mortonmesh::pointer::PointerTree;
 use mortonmesh::{
     import_kicad, parse_geojson, parse_grid, validate_layout, write_mesh_file, Balance, Error,
-    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh,
+    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh, MeshTimes,
 };
 
 /// Which quadtree does the work.
@@ -92,6 +92,46 @@ pub struct Phases {
     pub total: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub write: Option<f64>,
+    /// The linear engine's mesh phase, pass by pass.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mesh_passes: Option<MeshPasses>,
+}
+
+/// Seconds per pass of the linear mesh phase (`Mesh::from_tree_timed`).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct MeshPasses {
+    pub records: f64,
+    pub links: f64,
+    pub labels: f64,
+    pub domain: f64,
+    pub counts: f64,
+    pub fill: f64,
+}
+
+impl From<MeshTimes> for MeshPasses {
+    fn from(t: MeshTimes) -> MeshPasses {
+        MeshPasses {
+            records: t.records,
+            links: t.links,
+            labels: t.labels,
+            domain: t.domain,
+            counts: t.counts,
+            fill: t.fill,
+        }
+    }
+}
+
+impl MeshPasses {
+    fn named(&self) -> [(&'static str, f64); 6] {
+        [
+            ("records", self.records),
+            ("links", self.links),
+            ("labels", self.labels),
+            ("domain", self.domain),
+            ("counts", self.counts),
+            ("fill", self.fill),
+        ]
+    }
 }
 
 impl Phases {
@@ -116,6 +156,18 @@ impl Phases {
             .iter()
             .any(|p| p.write.is_some())
             .then(|| med(&|p| p.write.unwrap_or(0.0)));
+        let pass = |f: fn(&MeshPasses) -> f64| med(&|p| p.mesh_passes.as_ref().map_or(0.0, f));
+        let mesh_passes = runs
+            .iter()
+            .any(|p| p.mesh_passes.is_some())
+            .then(|| MeshPasses {
+                records: pass(|m| m.records),
+                links: pass(|m| m.links),
+                labels: pass(|m| m.labels),
+                domain: pass(|m| m.domain),
+                counts: pass(|m| m.counts),
+                fill: pass(|m| m.fill),
+            });
         Phases {
             parse: med(&|p| p.parse),
             validate: med(&|p| p.validate),
@@ -124,6 +176,7 @@ impl Phases {
             mesh: med(&|p| p.mesh),
             total: med(&|p| p.total),
             write,
+            mesh_passes,
         }
     }
 }
@@ -382,9 +435,13 @@ impl Job {
                 say("balancing");
                 timed(&mut p.balance, &mut || tree = tree.balance(self.balance));
                 say("meshing");
-                let mut mesh = Ok(Mesh::default());
-                timed(&mut p.mesh, &mut || mesh = Mesh::from_tree(layout, &tree));
-                (unbalanced, tree.len(), mesh.map_err(Failure::Internal)?)
+                let mut mesh = Ok((Mesh::default(), MeshTimes::default()));
+                timed(&mut p.mesh, &mut || {
+                    mesh = Mesh::from_tree_timed(layout, &tree)
+                });
+                let (mesh, times) = mesh.map_err(Failure::Internal)?;
+                p.mesh_passes = Some(times.into());
+                (unbalanced, tree.len(), mesh)
             }
             Engine::Pointer => {
                 say("building the quadtree");
@@ -485,6 +542,11 @@ impl BenchReport {
             ("total", s.total),
         ] {
             out += &format!("  {name:9} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
+            if let Some(m) = s.mesh_passes.filter(|_| name == "mesh") {
+                for (pass, v) in m.named() {
+                    out += &format!("    {pass:7} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
+                }
+            }
         }
         out += &format!(
             "  {:.2} M leaves/s through parse..mesh",
