@@ -239,6 +239,27 @@ unsafe fn clear_out(out: *mut *mut mm_mesh) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The frame of the entry points that make a mesh: panics and failures reported through
+/// `err`, `*out` cleared first and set to the mesh `f` makes.
+///
+/// # Safety
+/// `out` is NULL or a writable `mm_mesh **`; `err` is NULL or has `err_len` writable bytes.
+unsafe fn make_mesh(
+    out: *mut *mut mm_mesh,
+    err: *mut c_char,
+    err_len: usize,
+    f: impl FnOnce() -> Result<(Layout, Mesh), Failure>,
+) -> c_int {
+    guard(err, err_len, || {
+        // SAFETY: by this function's contract.
+        unsafe { clear_out(out) }?;
+        let (layout, mesh) = f()?;
+        // SAFETY: checked non-NULL by clear_out.
+        unsafe { hand_out(out, layout, mesh) };
+        Ok(())
+    })
+}
+
 /// A slice from a C pointer and length; `None` for NULL with a non-zero length, or for a
 /// length no array can have.
 ///
@@ -356,19 +377,16 @@ pub unsafe extern "C" fn mm_mesh_geojson(
     err: *mut c_char,
     err_len: usize,
 ) -> c_int {
-    guard(err, err_len, || {
-        // SAFETY: by this function's contract.
-        unsafe { clear_out(out) }?;
+    let make = || {
         // SAFETY: `len` bytes at `text`, by the contract.
         let bytes =
             unsafe { slice(text.cast::<u8>(), len) }.ok_or_else(|| usage("text is NULL"))?;
         // SAFETY: by the contract.
         let mut mesher = unsafe { mesher(opts) }?;
-        let (layout, mesh) = mesher.mesh_geojson_bytes(bytes).map_err(from_mesher)?;
-        // SAFETY: checked non-NULL by clear_out.
-        unsafe { hand_out(out, layout, mesh) };
-        Ok(())
-    })
+        mesher.mesh_geojson_bytes(bytes).map_err(from_mesher)
+    };
+    // SAFETY: `out` and `err` by this function's contract.
+    unsafe { make_mesh(out, err, err_len, make) }
 }
 
 /// Reads, validates and meshes a GeoJSON file (`path` NUL-terminated). Errors as
@@ -385,18 +403,15 @@ pub unsafe extern "C" fn mm_mesh_file(
     err: *mut c_char,
     err_len: usize,
 ) -> c_int {
-    guard(err, err_len, || {
-        // SAFETY: by this function's contract.
-        unsafe { clear_out(out) }?;
+    let make = || {
         // SAFETY: by the contract.
         let path = unsafe { c_path(path, "path") }?;
         // SAFETY: by the contract.
         let mut mesher = unsafe { mesher(opts) }?;
-        let (layout, mesh) = mesher.mesh_file(path).map_err(from_mesher)?;
-        // SAFETY: checked non-NULL by clear_out.
-        unsafe { hand_out(out, layout, mesh) };
-        Ok(())
-    })
+        mesher.mesh_file(path).map_err(from_mesher)
+    };
+    // SAFETY: `out` and `err` by this function's contract.
+    unsafe { make_mesh(out, err, err_len, make) }
 }
 
 /// Validates and meshes a layout given as arrays (no JSON). The rules, error codes and
@@ -415,9 +430,7 @@ pub unsafe extern "C" fn mm_mesh_polygons(
     err: *mut c_char,
     err_len: usize,
 ) -> c_int {
-    guard(err, err_len, || {
-        // SAFETY: by this function's contract.
-        unsafe { clear_out(out) }?;
+    let make = || {
         // SAFETY: NULL or valid, by the contract.
         let l = unsafe { layout.as_ref() }.ok_or_else(|| usage("layout is NULL"))?;
         // SAFETY: `feature_count` features, by the contract.
@@ -450,10 +463,10 @@ pub unsafe extern "C" fn mm_mesh_polygons(
         // SAFETY: by the contract.
         let mut mesher = unsafe { mesher(opts) }?;
         let mesh = mesher.mesh_checked(&layout).map_err(from_mesher)?;
-        // SAFETY: checked non-NULL by clear_out.
-        unsafe { hand_out(out, layout, mesh) };
-        Ok(())
-    })
+        Ok((layout, mesh))
+    };
+    // SAFETY: `out` and `err` by this function's contract.
+    unsafe { make_mesh(out, err, err_len, make) }
 }
 
 /// Reads `m` (NULL gives `None`).

@@ -14,8 +14,7 @@ use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 use rayon::prelude::*;
 
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::links::reset;
-use crate::mesh::{split_slices, Ctx, LeafDomain, Mesh, Records, BORDER, CHUNK, FINER};
+use crate::mesh::{reset, split_slices, Ctx, LeafDomain, Mesh, Records, BORDER, CHUNK, FINER};
 
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;

@@ -12,10 +12,9 @@ use crate::error::Error;
 use crate::key::MAX_LEVEL;
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
-use crate::mesh::links::reset;
 use crate::mesh::{
-    emit_leaf, input_sides, offsets, split_slices, Ctx, LeafVertices, Mesh, Sink, BORDER, CHUNK,
-    FINER,
+    emit_leaf, input_sides, offsets, reset, split_slices, Ctx, LeafVertices, Mesh, Sink, BORDER,
+    CHUNK, FINER,
 };
 
 /// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
@@ -212,16 +211,8 @@ impl Ctx<'_> {
         labels: &[[u32; N]],
     ) -> Mesh {
         let n = self.leaves.len();
-        let Plan {
-            vbase,
-            totals,
-            toff,
-            nv,
-            nt,
-            nb,
-            nl,
-        } = plan;
-        let (nv, nt, nb, nl) = (*nv, *nt, *nb, *nl);
+        let (vbase, totals, toff) = (&plan.vbase, &plan.totals, &plan.toff);
+        let (nv, nt, nb, nl) = (plan.nv, plan.nt, plan.nb, plan.nl);
         let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
         let material = |lab: u32| {
             if lab == 0 {

@@ -3,8 +3,7 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
-use crate::mesh::links::reset;
-use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
+use crate::mesh::{reset, seed_labels, Ctx, Records, CHUNK};
 use crate::tree::gallop;
 
 impl Ctx<'_> {

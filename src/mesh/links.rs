@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{Dir, Key};
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::{BORDER, CHUNK, FINER, NONE};
+use crate::mesh::{reset, BORDER, CHUNK, FINER, NONE};
 use crate::tree::gallop;
 
 /// What the links pass finds, per leaf.
@@ -97,10 +97,4 @@ pub(super) fn links(
                 .for_each(|(f, t)| *f |= t.load(Relaxed))
         });
     Ok(())
-}
-
-/// `v` as `n` copies of `value`, in its own allocation where it is large enough.
-pub(super) fn reset<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
-    v.clear();
-    v.resize(n, value);
 }

@@ -161,6 +161,12 @@ fn offsets(totals: &[u32]) -> (Vec<usize>, usize) {
     (v, acc)
 }
 
+/// `v` as `n` copies of `value`, in the allocation it already has where that is large enough.
+fn reset<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
+    v.clear();
+    v.resize(n, value);
+}
+
 /// Splits `buf` into consecutive mutable slices of the given lengths.
 fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(lens.len());

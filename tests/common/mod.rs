@@ -545,18 +545,21 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T 
         .install(f)
 }
 
+/// `lo + v` taken into `lo..=hi` (just `lo` if the range is empty).
+fn pick(v: u16, lo: i64, hi: i64) -> i64 {
+    if hi <= lo {
+        lo
+    } else {
+        lo + v as i64 % (hi - lo + 1)
+    }
+}
+
 /// A mesh domain on Q = [0, 2^d]² from small parameters: `kind` picks a rectangle (any aspect
 /// ratio, anywhere), a rectangle with chamfered corners, an L shape, a rectangle with a
 /// rectangular or diamond cut-out, two separate rectangles, an octagon, or Q itself.
 pub fn domain_polygons(d: u32, kind: u8, p: [u16; 6]) -> Vec<Polygon> {
     let u = 1i64 << d;
-    let c = |v: u16, lo: i64, hi: i64| {
-        if hi <= lo {
-            lo
-        } else {
-            lo + v as i64 % (hi - lo + 1)
-        }
-    };
+    let c = pick;
     let x0 = c(p[0], 0, u - 2);
     let y0 = c(p[1], 0, u - 2);
     // Small parameters give large domains (most features fit), large ones anything.
@@ -568,13 +571,7 @@ pub fn domain_polygons(d: u32, kind: u8, p: [u16; 6]) -> Vec<Polygon> {
 /// [`domain_polygons`] within the box `[x0, y0, x1, y1]` (at least 2 × 2).
 pub fn domain_in(d: u32, kind: u8, p: [u16; 6], [x0, y0, x1, y1]: [i64; 4]) -> Vec<Polygon> {
     let u = 1i64 << d;
-    let c = |v: u16, lo: i64, hi: i64| {
-        if hi <= lo {
-            lo
-        } else {
-            lo + v as i64 % (hi - lo + 1)
-        }
-    };
+    let c = pick;
     let (w, h) = (x1 - x0, y1 - y0);
     match kind % 8 {
         0 => vec![Polygon::rect(x0, y0, x1, y1)],
