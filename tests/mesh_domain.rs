@@ -206,12 +206,16 @@ fn chamfered_board_with_diagonal_copper_along_the_chamfer() {
 
 #[test]
 fn deterministic_across_threads_with_a_domain() {
-    let l = mortonmesh::board(9, 120, 3);
-    let dom = domain_polygons(9, 1, [17, 9, 480, 400, 40, 5]);
+    let l = mortonmesh::board(10, 300, 3);
+    let dom = common::domain_in(10, 1, [0, 0, 0, 0, 40, 5], [17, 9, 1000, 900]);
     let l = with_domain(&l, dom);
     let m1 = with_threads(1, || Mesh::from_layout(&l).unwrap());
     let m2 = with_threads(3, || Mesh::from_layout(&l).unwrap());
     assert_eq!(m1, m2);
+    // Thousands of leaves: the marks of used vertices cross the pass's chunks.
+    let n = LinearTree::from_layout(&l).len();
+    assert!(n > 3 * 4096, "{n} leaves");
+    assert_eq!(mesh_both(&l), m1);
     m1.validate(&l).unwrap();
     assert!(m1.triangle_count() > 0);
 }

@@ -6,15 +6,16 @@
 //! refines only where it crosses the open interior of a square, so an axis-parallel stretch of
 //! it may run along the side of a coarse leaf: its records are matched to the leaf holding
 //! their cell, not only to an equal one. Leaves outside the domain are dropped at the count:
-//! they write no triangle and no edge. Their vertices, numbered before the domain is known,
-//! are dropped at the end (those no kept triangle or edge uses), keeping the relative order.
-
-use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
+//! they write no triangle and no edge. A vertex is kept if it lies in the closed domain, that
+//! is if a piece of a leaf touching it is inside: each such leaf marks the vertices it touches
+//! in their owners' masks before the count, so the vertices are numbered once, without gaps,
+//! in the order they would have without a domain.
 
 use rayon::prelude::*;
 
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::{reset, split_slices, Ctx, LeafDomain, Mesh, Records, BORDER, CHUNK, FINER};
+use crate::mesh::fill::OWNED;
+use crate::mesh::{reset, Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
 
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;
@@ -59,104 +60,122 @@ impl Ctx<'_> {
     }
 
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
-    /// pieces' sides of every leaf and of the leaves across its E and N sides.
-    pub(super) fn domain_leaves(&self, dsides: &[u8], out: &mut Vec<u16>) {
-        reset(out, self.leaves.len(), 0);
-        out.par_chunks_mut(CHUNK)
+    /// pieces' sides of every leaf and of the leaves across its E and N sides; and in `used`,
+    /// per leaf, which of the vertices it owns lie in the domain (bits of `fill::own`).
+    pub(super) fn domain_leaves(&self, dsides: &[u8], out: &mut Vec<u16>, used: &mut Vec<u8>) {
+        let n = self.leaves.len();
+        reset(out, n, 0);
+        reset(used, n, 0);
+        // A leaf's vertices are owned by itself or by later leaves (those holding a cell north
+        // or east of its SW cell); marks beyond the chunk wait for the end.
+        let later: Vec<Vec<(u32, u8)>> = out
+            .par_chunks_mut(CHUNK)
+            .zip(used.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(ci, part)| {
+            .map(|(ci, (part, used))| {
+                let first = ci * CHUNK;
+                let mut later = Vec::new();
                 for (j, o) in part.iter_mut().enumerate() {
-                    let i = ci * CHUNK + j;
-                    let d = dsides[i];
-                    let f = self.flags[i];
-                    let has = |j: u32, side: usize| dsides[j as usize] >> side & 1;
-                    let mut across = 0u8;
-                    if f & BORDER[E] == 0 {
-                        let e = self.east[i];
-                        let lower = has(e, W);
-                        let upper = if f & FINER[E] != 0 {
-                            has(self.north[e as usize], W)
-                        } else {
-                            lower
-                        };
-                        across |= lower | upper << 1;
+                    let i = first + j;
+                    let (dom, full) = self.leaf_domain_at(i, dsides);
+                    if dom.sides == 15 && full {
+                        // Its vertices are all inside, and the neighbours mark their own;
+                        // any leaf its vertices' owners still need marks it (see `mark_used`).
+                        used[j] |= OWNED[self.flags[i] as usize];
+                    } else if dom.sides != 0 {
+                        self.mark_used(i, dom.sides, |o, bit| {
+                            // A leaf wholly inside marks all its vertices itself.
+                            if o as usize != i && dsides[o as usize] & 15 == 15 {
+                                return;
+                            }
+                            match (o as usize).checked_sub(first) {
+                                Some(k) if k < used.len() => used[k] |= bit,
+                                _ => later.push((o, bit)),
+                            }
+                        });
                     }
-                    if f & BORDER[N] == 0 {
-                        let n = self.north[i];
-                        // A finer N side: the leaf `n` is its west half, the next its east half.
-                        let (east, west) = if f & FINER[N] != 0 {
-                            (has(n + 1, S), has(n, S))
-                        } else {
-                            (has(n, S), has(n, S))
-                        };
-                        across |= east << 2 | west << 3;
-                    }
-                    *o = LeafDomain {
-                        sides: d & 15,
-                        cut: (d & CUT != 0).then_some(d & SLASH != 0),
-                        across,
-                    }
-                    .pack();
+                    *o = dom.pack();
                 }
-            });
+                later
+            })
+            .collect();
+        for (o, bit) in later.into_iter().flatten() {
+            used[o as usize] |= bit;
+        }
+    }
+
+    /// What the domain does at leaf `i`, from the pieces' sides of it and of the leaves across
+    /// its E and N sides; and whether those leaves are wholly inside.
+    #[inline]
+    fn leaf_domain_at(&self, i: usize, dsides: &[u8]) -> (LeafDomain, bool) {
+        let d = dsides[i];
+        let f = self.flags[i];
+        let mut full = true;
+        let mut has = |j: u32, side: usize| {
+            let dj = dsides[j as usize];
+            full &= dj & 15 == 15;
+            dj >> side & 1
+        };
+        let mut across = 0u8;
+        if f & BORDER[E] == 0 {
+            let e = self.east[i];
+            let lower = has(e, W);
+            let upper = if f & FINER[E] != 0 {
+                has(self.north[e as usize], W)
+            } else {
+                lower
+            };
+            across |= lower | upper << 1;
+        }
+        if f & BORDER[N] == 0 {
+            let n = self.north[i];
+            // A finer N side: the leaf `n` is its west half, the next its east half.
+            let (east, west) = if f & FINER[N] != 0 {
+                (has(n + 1, S), has(n, S))
+            } else {
+                (has(n, S), has(n, S))
+            };
+            across |= east << 2 | west << 3;
+        }
+        let dom = LeafDomain {
+            sides: d & 15,
+            cut: (d & CUT != 0).then_some(d & SLASH != 0),
+            across,
+        };
+        (dom, full)
+    }
+
+    /// Marks, by `mark(owner, bit)`, the vertices of leaf `i` that a piece inside the domain
+    /// touches (`sides`: the pieces' bits, as [`LeafDomain::sides`]).
+    ///
+    /// A vertex is used if any piece touching it is inside, so one mark suffices, and a leaf
+    /// wholly inside whose E and N neighbours are too marks only its own vertices: the owners of
+    /// its others are those neighbours (wholly inside, marking their own), except the owner
+    /// of its NE corner, which is the north neighbour of its upper E neighbour, and that
+    /// neighbour marks the corner if its owner is not wholly inside.
+    #[inline]
+    fn mark_used(&self, i: usize, sides: u8, mut mark: impl FnMut(u32, u8)) {
+        let v = self.vertices_by(i, |o, bit| (o, bit));
+        let inside = |side: usize| sides >> side & 1 != 0;
+        // A corner is touched by the pieces on its two sides.
+        for ((o, bit), [a, b]) in v.corners.into_iter().zip([[S, W], [S, E], [N, E], [N, W]]) {
+            if inside(a) || inside(b) {
+                mark(o, bit);
+            }
+        }
+        for (side, m) in v.mids.into_iter().enumerate() {
+            if let Some((o, bit)) = m.filter(|_| inside(side)) {
+                mark(o, bit);
+            }
+        }
+        if let Some((o, bit)) = v.centre {
+            mark(o, bit);
+        }
     }
 
     /// What the domain does at leaf `i`, for the emitter.
     #[inline]
     pub(super) fn leaf_domain(&self, i: usize) -> LeafDomain {
         LeafDomain::unpack(self.dleaf[i])
-    }
-}
-
-impl Mesh {
-    /// Drops the vertices no triangle or boundary edge uses, keeping the others' relative
-    /// order, and renumbers the indices.
-    pub(crate) fn drop_unused_vertices(&mut self) {
-        let nv = self.vertices.len();
-        // Plain stores (no read-modify-write): every writer writes the same value.
-        let used: Vec<AtomicBool> = (0..nv).map(|_| AtomicBool::new(false)).collect();
-        let mark = |vs: &[u32]| {
-            for &v in vs {
-                used[v as usize].store(true, Relaxed);
-            }
-        };
-        self.triangles.par_chunks(CHUNK).for_each(mark);
-        self.boundary_edges.par_chunks(CHUNK).for_each(mark);
-        let counts: Vec<usize> = used
-            .par_chunks(CHUNK)
-            .map(|c| c.iter().filter(|u| u.load(Relaxed)).count())
-            .collect();
-        let kept: usize = counts.iter().sum();
-        if kept == nv {
-            return;
-        }
-        let mut base = Vec::with_capacity(counts.len());
-        let mut acc = 0;
-        for c in &counts {
-            base.push(acc);
-            acc += c;
-        }
-        let mut new_index = vec![0u32; nv];
-        let mut vertices = vec![[0u32; 2]; kept];
-        new_index
-            .par_chunks_mut(CHUNK)
-            .zip(used.par_chunks(CHUNK))
-            .zip(self.vertices.par_chunks(CHUNK))
-            .zip(base.par_iter())
-            .zip(split_slices(&mut vertices, &counts))
-            .for_each(|((((ni, us), ps), &b), out)| {
-                let mut k = 0;
-                for ((n, u), p) in ni.iter_mut().zip(us).zip(ps) {
-                    *n = (b + k) as u32;
-                    if u.load(Relaxed) {
-                        out[k] = *p;
-                        k += 1;
-                    }
-                }
-            });
-        let renumber = |v: &mut u32| *v = new_index[*v as usize];
-        self.triangles.par_iter_mut().for_each(renumber);
-        self.boundary_edges.par_iter_mut().for_each(renumber);
-        self.vertices = vertices;
     }
 }

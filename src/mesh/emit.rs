@@ -28,12 +28,12 @@ pub(crate) trait Sink {
     fn edge(&mut self, a: u32, b: u32, tag: u32);
 }
 
-/// The mesh vertices of one leaf, by index: corners SW, SE, NE, NW; the midpoints of its finer
-/// sides S, E, N, W; its Steiner centre.
-pub(crate) struct LeafVertices {
-    pub corners: [u32; 4],
-    pub mids: [Option<u32>; 4],
-    pub centre: Option<u32>,
+/// The mesh vertices of one leaf, by index (or by anything else that names a vertex): corners
+/// SW, SE, NE, NW; the midpoints of its finer sides S, E, N, W; its Steiner centre.
+pub(crate) struct LeafVertices<T = u32> {
+    pub corners: [T; 4],
+    pub mids: [Option<T>; 4],
+    pub centre: Option<T>,
 }
 
 /// What the mesh domain does at one leaf (only for layouts with a domain).

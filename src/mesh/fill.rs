@@ -17,58 +17,68 @@ use crate::mesh::{
     CHUNK, FINER,
 };
 
-/// Offsets of a leaf's owned vertices: SW, S-mid, W-mid, centre, SE / NW / NE on the border.
-#[derive(Clone, Copy)]
-struct Owned {
-    s_mid: u32,
-    w_mid: u32,
-    centre: u32,
-    se: u32,
-    nw: u32,
-    ne: u32,
-    count: u32,
+/// A leaf's owned vertices, one bit each, in the order they are numbered: SW, S-mid, W-mid,
+/// centre, and on the border of Q the SE, NW and NE corners.
+pub(super) mod own {
+    pub const SW: u8 = 1;
+    pub const S_MID: u8 = 2;
+    pub const W_MID: u8 = 4;
+    pub const CENTRE: u8 = 8;
+    pub const SE: u8 = 16;
+    pub const NW: u8 = 32;
+    pub const NE: u8 = 64;
 }
 
-const fn has(flags: u8, bit: u8) -> u32 {
-    (flags & bit != 0) as u32
+/// Every vertex a leaf with flag byte `f` owns (a mesh domain may leave some unused).
+const fn owned_all(f: u8) -> u8 {
+    let (e, n) = (f & BORDER[E] != 0, f & BORDER[N] != 0);
+    let mut m = own::SW;
+    if f & FINER[S] != 0 {
+        m |= own::S_MID;
+    }
+    if f & FINER[W] != 0 {
+        m |= own::W_MID;
+    }
+    if f & 15 != 0 {
+        m |= own::CENTRE;
+    }
+    if e {
+        m |= own::SE;
+    }
+    if n {
+        m |= own::NW;
+    }
+    if e && n {
+        m |= own::NE;
+    }
+    m
 }
 
-/// [`Owned`] for every flag byte, computed at compile time.
-const OWNED: [Owned; 256] = {
-    let mut t = [Owned {
-        s_mid: 0,
-        w_mid: 0,
-        centre: 0,
-        se: 0,
-        nw: 0,
-        ne: 0,
-        count: 0,
-    }; 256];
+/// [`owned_all`] of every flag byte.
+pub(super) const OWNED: [u8; 256] = {
+    let mut t = [0u8; 256];
     let mut f = 0;
     while f < 256 {
-        let flags = f as u8;
-        let east_border = has(flags, BORDER[E]);
-        let north_border = has(flags, BORDER[N]);
-        let s_mid = 1;
-        let w_mid = s_mid + has(flags, FINER[S]);
-        let centre = w_mid + has(flags, FINER[W]);
-        let se = centre + (flags & 15 != 0) as u32;
-        let nw = se + east_border;
-        let ne = nw + north_border;
-        let count = ne + east_border * north_border;
-        t[f] = Owned {
-            s_mid,
-            w_mid,
-            centre,
-            se,
-            nw,
-            ne,
-            count,
-        };
+        t[f] = owned_all(f as u8);
         f += 1;
     }
     t
 };
+
+/// Bits set in `m` (a table: the default x86-64 target has no popcount instruction).
+#[inline]
+fn pop(m: u8) -> u32 {
+    const POP: [u8; 128] = {
+        let mut t = [0u8; 128];
+        let mut i = 0;
+        while i < 128 {
+            t[i] = (i as u32).count_ones() as u8;
+            i += 1;
+        }
+        t
+    };
+    POP[m as usize & 127] as u32
+}
 
 /// Where every leaf writes: its first owned vertex, and per chunk of leaves the totals
 /// (owned vertices, triangles, boundary edges, leaves with triangles) and triangle offset.
@@ -90,9 +100,22 @@ impl Plan {
 }
 
 impl Ctx<'_> {
+    /// The vertices leaf `i` owns and numbers: all of [`owned_all`], or with a mesh domain the
+    /// ones inside it (see `domain.rs`).
     #[inline]
-    fn owned(&self, i: usize) -> Owned {
-        OWNED[self.flags[i] as usize]
+    pub(super) fn vmask(&self, i: usize) -> u8 {
+        match self.domain {
+            None => OWNED[self.flags[i] as usize],
+            Some(_) => self.vused[i],
+        }
+    }
+
+    /// The index of the vertex with bit `bit` of leaf `o`: its owner's first vertex and its
+    /// rank among the owner's.
+    #[inline]
+    fn index(&self, o: u32, bit: u8, vbase: &[u32]) -> u32 {
+        let o = o as usize;
+        vbase[o] + pop(self.vmask(o) & (bit - 1))
     }
 
     /// (triangles, boundary edges) of leaf `i`.
@@ -164,7 +187,7 @@ impl Ctx<'_> {
                         return [u32::MAX; 4];
                     }
                     *slot = t[0];
-                    t[0] += self.owned(i).count;
+                    t[0] += pop(self.vmask(i));
                     let (tr, b) = self.counts(i, cell);
                     t[1] += tr;
                     t[2] += b;
@@ -276,19 +299,79 @@ impl Ctx<'_> {
         mesh
     }
 
-    /// The index of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
+    /// The bit of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
     /// cell north-east of `v`: `v` is its SW corner, or the midpoint of its S or W side.
     #[inline]
-    fn at_owner(&self, o: u32, vx: u32, vy: u32, vbase: &[u32]) -> u32 {
+    fn bit_at(&self, o: u32, vx: u32, vy: u32) -> u8 {
         let k = self.leaves[o as usize];
-        let (ox, oy) = (k.x(), k.y());
-        let b = vbase[o as usize];
-        if ox == vx && oy == vy {
-            b
-        } else if oy == vy {
-            b + self.owned(o as usize).s_mid
+        if k.x() == vx && k.y() == vy {
+            own::SW
+        } else if k.y() == vy {
+            own::S_MID
         } else {
-            b + self.owned(o as usize).w_mid
+            own::W_MID
+        }
+    }
+
+    /// Leaf `i`'s vertices, each named by `at(owner, bit)`: the leaf owning it and its bit in
+    /// [`own`]. The owners are found through the east and north links (no searching): the SW
+    /// child of a finer east square links north to the NW child, which links north to the leaf
+    /// at the NE corner.
+    #[inline(always)]
+    pub(super) fn vertices_by<T>(&self, i: usize, at: impl Fn(u32, u8) -> T) -> LeafVertices<T> {
+        let k = self.leaves[i];
+        let (x, y, s) = (k.x(), k.y(), k.side());
+        let f = self.flags[i];
+        let me = i as u32;
+        let finer = |side: usize| f & FINER[side] != 0;
+        let (east_b, north_b) = (f & BORDER[E] != 0, f & BORDER[N] != 0);
+        let (east, north) = (self.east[i], self.north[i]);
+        let level = |j: u32| self.leaves[j as usize].level();
+        // A coarser neighbour across a side has this leaf's corner as its SW corner or as the
+        // midpoint of its side; which one follows from this leaf's place in its parent.
+        let (lx, ly) = (k.child_index() & 1 != 0, k.child_index() & 2 != 0);
+        let se = if east_b {
+            at(me, own::SE)
+        } else if level(east) < k.level() && ly {
+            at(east, own::W_MID)
+        } else {
+            at(east, own::SW)
+        };
+        let nw = if north_b {
+            at(me, own::NW)
+        } else if level(north) < k.level() && lx {
+            at(north, own::S_MID)
+        } else {
+            at(north, own::SW)
+        };
+        let e_mid = || self.north[east as usize]; // owner of (x+s, y+h) when E is finer
+        let n_mid = || north + 1; // the SE child of the finer north square
+        let ne = match (east_b, north_b) {
+            (true, true) => at(me, own::NE),
+            (true, false) => at(if finer(N) { n_mid() } else { north }, own::SE),
+            (false, true) => at(if finer(E) { e_mid() } else { east }, own::NW),
+            (false, false) => {
+                if level(east) > k.level() {
+                    let o = self.north[e_mid() as usize];
+                    at(o, self.bit_at(o, x + s, y + s))
+                } else if level(east) < k.level() && !ly {
+                    // A coarser east leaf whose W midpoint is this corner.
+                    at(east, own::W_MID)
+                } else {
+                    let o = self.north[east as usize];
+                    at(o, self.bit_at(o, x + s, y + s))
+                }
+            }
+        };
+        LeafVertices {
+            corners: [at(me, own::SW), se, ne, nw],
+            mids: [
+                finer(S).then(|| at(me, own::S_MID)),
+                finer(E).then(|| at(e_mid(), own::SW)),
+                finer(N).then(|| at(n_mid(), own::SW)),
+                finer(W).then(|| at(me, own::W_MID)),
+            ],
+            centre: self.steiner(i).then(|| at(me, own::CENTRE)),
         }
     }
 
@@ -308,89 +391,30 @@ impl Ctx<'_> {
         let (x, y, s) = (k.x(), k.y(), k.side());
         let h = s / 2;
         let f = self.flags[i];
-        let own = self.owned(i);
-        let base = vbase[i];
-        let finer = |side: usize| f & FINER[side] != 0;
-        let (east_b, north_b) = (f & BORDER[E] != 0, f & BORDER[N] != 0);
-        let steiner = self.steiner(i);
 
-        // Owned vertices, in the fixed order of `Owned`.
-        out.vertex(x, y, shift);
-        if finer(S) {
-            out.vertex(x + h, y, shift);
-        }
-        if finer(W) {
-            out.vertex(x, y + h, shift);
-        }
-        if steiner {
-            out.vertex(x + h, y + h, shift);
-        }
-        if east_b {
-            out.vertex(x + s, y, shift);
-        }
-        if north_b {
-            out.vertex(x, y + s, shift);
-        }
-        if east_b && north_b {
-            out.vertex(x + s, y + s, shift);
+        // Owned vertices, in the order of `own`.
+        let (m, base) = (self.vmask(i), vbase[i]);
+        for (bit, dx, dy) in [
+            (own::SW, 0, 0),
+            (own::S_MID, h, 0),
+            (own::W_MID, 0, h),
+            (own::CENTRE, h, h),
+            (own::SE, s, 0),
+            (own::NW, 0, s),
+            (own::NE, s, s),
+        ] {
+            if m & bit != 0 {
+                out.vertex(x + dx, y + dy, shift);
+            }
         }
 
-        // The others, through the east and north links (no searching): the SW child of a finer
-        // east square links north to the NW child, which links north to the leaf at the NE corner.
-        let (east, north) = (self.east[i], self.north[i]);
-        let level = |j: u32| self.leaves[j as usize].level();
-        let sw = base;
-        // A coarser neighbour across a side has this leaf's corner as its SW corner or as the
-        // midpoint of its side; which one follows from this leaf's place in its parent.
-        let (lx, ly) = (k.child_index() & 1 != 0, k.child_index() & 2 != 0);
-        let se = if east_b {
-            base + own.se
-        } else if level(east) < k.level() && ly {
-            vbase[east as usize] + self.owned(east as usize).w_mid
-        } else {
-            vbase[east as usize]
-        };
-        let nw = if north_b {
-            base + own.nw
-        } else if level(north) < k.level() && lx {
-            vbase[north as usize] + self.owned(north as usize).s_mid
-        } else {
-            vbase[north as usize]
-        };
-        let e_mid = || self.north[east as usize]; // owner of (x+s, y+h) when E is finer
-        let n_mid = || north + 1; // the SE child of the finer north square
-        let ne = match (east_b, north_b) {
-            (true, true) => base + own.ne,
-            (true, false) => {
-                let p = if finer(N) { n_mid() } else { north };
-                vbase[p as usize] + self.owned(p as usize).se
+        let vertices = self.vertices_by(i, |o, bit| {
+            if o as usize == i {
+                base + pop(m & (bit - 1))
+            } else {
+                self.index(o, bit, vbase)
             }
-            (false, true) => {
-                let p = if finer(E) { e_mid() } else { east };
-                vbase[p as usize] + self.owned(p as usize).nw
-            }
-            (false, false) => {
-                if level(east) > k.level() {
-                    self.at_owner(self.north[e_mid() as usize], x + s, y + s, vbase)
-                } else if level(east) < k.level() && !ly {
-                    // A coarser east leaf whose W midpoint is this corner.
-                    vbase[east as usize] + self.owned(east as usize).w_mid
-                } else {
-                    self.at_owner(self.north[east as usize], x + s, y + s, vbase)
-                }
-            }
-        };
-
-        let vertices = LeafVertices {
-            corners: [sw, se, ne, nw],
-            mids: [
-                finer(S).then(|| base + own.s_mid),
-                finer(E).then(|| vbase[e_mid() as usize]),
-                finer(N).then(|| vbase[n_mid() as usize]),
-                finer(W).then(|| base + own.w_mid),
-            ],
-            centre: steiner.then(|| base + own.centre),
-        };
+        });
         let dom = self.domain.is_some().then(|| self.leaf_domain(i));
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
     }

@@ -114,6 +114,8 @@ struct Ctx<'a> {
     flags: Vec<u8>,
     /// With a domain: what it does at each leaf ([`LeafDomain`] packed).
     dleaf: Vec<u16>,
+    /// With a domain: the vertices each leaf owns that lie in it (see `fill::own`).
+    vused: Vec<u8>,
 }
 
 const CHUNK: usize = 1 << 12;
@@ -263,13 +265,14 @@ impl Mesh {
             north,
             flags,
             dleaf: std::mem::take(&mut scratch.dleaf),
+            vused: std::mem::take(&mut scratch.vused),
         };
 
         // Labels along Morton order: [piece touching E side, piece touching N side]. With a
         // domain, which pieces of each leaf lie inside it, from the domain's own labels.
         // (One walk labels both.)
         let vbase = std::mem::take(&mut scratch.vbase);
-        let (mut mesh, plan) = match ctx.domain {
+        let (mesh, plan) = match ctx.domain {
             None => {
                 ctx.labels([ctx.copper], &mut scratch.labels1);
                 lap(&mut times.labels);
@@ -281,9 +284,12 @@ impl Mesh {
                 ctx.labels([ctx.copper, recs], &mut scratch.labels2);
                 lap(&mut times.labels);
                 ctx.domain_sides(recs, &scratch.labels2, &mut scratch.dsides);
-                let mut dleaf = std::mem::take(&mut ctx.dleaf);
-                ctx.domain_leaves(&scratch.dsides, &mut dleaf);
-                ctx.dleaf = dleaf;
+                let (mut dleaf, mut vused) = (
+                    std::mem::take(&mut ctx.dleaf),
+                    std::mem::take(&mut ctx.vused),
+                );
+                ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused);
+                (ctx.dleaf, ctx.vused) = (dleaf, vused);
                 lap(&mut times.domain);
                 let plan = ctx.plan(vbase)?;
                 lap(&mut times.counts);
@@ -293,19 +299,13 @@ impl Mesh {
         lap(&mut times.fill);
         // The buffers go back for the next call.
         scratch.vbase = plan.into_vbase();
-        let domain = ctx.domain.is_some();
         scratch.dleaf = ctx.dleaf;
+        scratch.vused = ctx.vused;
         scratch.links = Links {
             east: ctx.east,
             north: ctx.north,
             flags: ctx.flags,
         };
-        if domain {
-            let mut t = 0.0;
-            mesh.drop_unused_vertices();
-            lap(&mut t);
-            times.domain += t;
-        }
         Ok((mesh, times))
     }
 }
@@ -322,6 +322,7 @@ pub(crate) struct MeshScratch {
     vbase: Vec<u32>,
     dsides: Vec<u8>,
     dleaf: Vec<u16>,
+    vused: Vec<u8>,
 }
 
 /// Seconds each pass of [`Mesh::from_tree_timed`] took.
@@ -333,8 +334,8 @@ pub struct MeshTimes {
     pub links: f64,
     /// Region labels along Morton order (and the domain's, in the same walk).
     pub labels: f64,
-    /// With a domain: which pieces of each leaf are inside it, and dropping the vertices left
-    /// outside (its labels are in `labels`, walked with the features').
+    /// With a domain: which pieces of each leaf and which vertices are inside it (its labels
+    /// are in `labels`, walked with the features').
     pub domain: f64,
     /// Per-leaf counts and their prefix sums.
     pub counts: f64,
