@@ -304,6 +304,21 @@ impl Key {
         Some(self.ancestor_unchecked(level))
     }
 
+    /// The level of the deepest quadrant holding both keys' corner cells (at most the
+    /// shallower key's level when one holds the other).
+    #[inline]
+    pub(crate) const fn common_level(self, other: Key) -> u32 {
+        let same = (self.morton() ^ other.morton()).leading_zeros() - (64 - 2 * MAX_LEVEL);
+        let l = same / 2;
+        let (a, b) = (self.level(), other.level());
+        let min = if a < b { a } else { b };
+        if l < min {
+            l
+        } else {
+            min
+        }
+    }
+
     #[inline]
     pub(crate) const fn ancestor_unchecked(self, level: u32) -> Key {
         let keep = MORTON_MASK & !((1u64 << Self::digit_shift(level)) - 1);

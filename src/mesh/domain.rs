@@ -155,7 +155,7 @@ impl Ctx<'_> {
     /// neighbour marks the corner if its owner is not wholly inside.
     #[inline]
     fn mark_used(&self, i: usize, sides: u8, mut mark: impl FnMut(u32, u8)) {
-        let v = self.vertices_by(i, |o, bit| (o, bit));
+        let v = self.vertices_by(i, |bit| (i as u32, bit), |o, bit| (o, bit));
         let inside = |side: usize| sides >> side & 1 != 0;
         // A corner is touched by the pieces on its two sides.
         for ((o, bit), [a, b]) in v.corners.into_iter().zip([[S, W], [S, E], [N, E], [N, W]]) {

@@ -313,16 +313,20 @@ impl Ctx<'_> {
         }
     }
 
-    /// Leaf `i`'s vertices, each named by `at(owner, bit)`: the leaf owning it and its bit in
-    /// [`own`]. The owners are found through the east and north links (no searching): the SW
+    /// Leaf `i`'s vertices, each named by `mine(bit)` if the leaf owns it, else by
+    /// `theirs(owner, bit)`, with its bit in [`own`]. The owners are found through the east and north links (no searching): the SW
     /// child of a finer east square links north to the NW child, which links north to the leaf
     /// at the NE corner.
     #[inline(always)]
-    pub(super) fn vertices_by<T>(&self, i: usize, at: impl Fn(u32, u8) -> T) -> LeafVertices<T> {
+    pub(super) fn vertices_by<T>(
+        &self,
+        i: usize,
+        mine: impl Fn(u8) -> T,
+        theirs: impl Fn(u32, u8) -> T,
+    ) -> LeafVertices<T> {
         let k = self.leaves[i];
         let (x, y, s) = (k.x(), k.y(), k.side());
         let f = self.flags[i];
-        let me = i as u32;
         let finer = |side: usize| f & FINER[side] != 0;
         let (east_b, north_b) = (f & BORDER[E] != 0, f & BORDER[N] != 0);
         let (east, north) = (self.east[i], self.north[i]);
@@ -331,47 +335,47 @@ impl Ctx<'_> {
         // midpoint of its side; which one follows from this leaf's place in its parent.
         let (lx, ly) = (k.child_index() & 1 != 0, k.child_index() & 2 != 0);
         let se = if east_b {
-            at(me, own::SE)
+            mine(own::SE)
         } else if level(east) < k.level() && ly {
-            at(east, own::W_MID)
+            theirs(east, own::W_MID)
         } else {
-            at(east, own::SW)
+            theirs(east, own::SW)
         };
         let nw = if north_b {
-            at(me, own::NW)
+            mine(own::NW)
         } else if level(north) < k.level() && lx {
-            at(north, own::S_MID)
+            theirs(north, own::S_MID)
         } else {
-            at(north, own::SW)
+            theirs(north, own::SW)
         };
         let e_mid = || self.north[east as usize]; // owner of (x+s, y+h) when E is finer
         let n_mid = || north + 1; // the SE child of the finer north square
         let ne = match (east_b, north_b) {
-            (true, true) => at(me, own::NE),
-            (true, false) => at(if finer(N) { n_mid() } else { north }, own::SE),
-            (false, true) => at(if finer(E) { e_mid() } else { east }, own::NW),
+            (true, true) => mine(own::NE),
+            (true, false) => theirs(if finer(N) { n_mid() } else { north }, own::SE),
+            (false, true) => theirs(if finer(E) { e_mid() } else { east }, own::NW),
             (false, false) => {
                 if level(east) > k.level() {
                     let o = self.north[e_mid() as usize];
-                    at(o, self.bit_at(o, x + s, y + s))
+                    theirs(o, self.bit_at(o, x + s, y + s))
                 } else if level(east) < k.level() && !ly {
                     // A coarser east leaf whose W midpoint is this corner.
-                    at(east, own::W_MID)
+                    theirs(east, own::W_MID)
                 } else {
                     let o = self.north[east as usize];
-                    at(o, self.bit_at(o, x + s, y + s))
+                    theirs(o, self.bit_at(o, x + s, y + s))
                 }
             }
         };
         LeafVertices {
-            corners: [at(me, own::SW), se, ne, nw],
+            corners: [mine(own::SW), se, ne, nw],
             mids: [
-                finer(S).then(|| at(me, own::S_MID)),
-                finer(E).then(|| at(e_mid(), own::SW)),
-                finer(N).then(|| at(n_mid(), own::SW)),
-                finer(W).then(|| at(me, own::W_MID)),
+                finer(S).then(|| mine(own::S_MID)),
+                finer(E).then(|| theirs(e_mid(), own::SW)),
+                finer(N).then(|| theirs(n_mid(), own::SW)),
+                finer(W).then(|| mine(own::W_MID)),
             ],
-            centre: self.steiner(i).then(|| at(me, own::CENTRE)),
+            centre: self.steiner(i).then(|| mine(own::CENTRE)),
         }
     }
 
@@ -408,13 +412,11 @@ impl Ctx<'_> {
             }
         }
 
-        let vertices = self.vertices_by(i, |o, bit| {
-            if o as usize == i {
-                base + pop(m & (bit - 1))
-            } else {
-                self.index(o, bit, vbase)
-            }
-        });
+        let vertices = self.vertices_by(
+            i,
+            |bit| base + pop(m & (bit - 1)),
+            |o, bit| self.index(o, bit, vbase),
+        );
         let dom = self.domain.is_some().then(|| self.leaf_domain(i));
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
     }

@@ -1,9 +1,10 @@
 //! The links pass: each leaf finds the leaves holding the cells just east and just north of
 //! its lower-left corner (galloping search from its own index). That tells it whether its E and
-//! N sides are finer, and it tells a coarser neighbour that *its* W or S side is finer (an
-//! atomic flag), so no leaf searches west or south.
-
-use std::sync::atomic::{AtomicBool, AtomicU8, Ordering::Relaxed};
+//! N sides are finer, and it tells a coarser neighbour, always a later leaf, that *its* W or S
+//! side is finer, so no leaf searches west or south.
+//!
+//! (Deriving the links top-down from the parents' instead, each quadrant's found once, was
+//! measured slower: the searches are short already, and the time is in the memory traffic.)
 
 use rayon::prelude::*;
 
@@ -26,75 +27,73 @@ pub(super) struct Links {
 
 /// Fills `into` with the links of the leaves (its buffers reused); an error if two
 /// edge-neighbours differ by more than one level.
-pub(super) fn links(
-    leaves: &[Key],
-    into: &mut Links,
-    theirs: &mut Vec<AtomicU8>,
-) -> Result<(), Error> {
+pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     let n = leaves.len();
     let Links { east, north, flags } = into;
+    // Every slot is written by the walk; the flags are ORed into.
     reset(east, n, NONE);
     reset(north, n, NONE);
     reset(flags, n, 0);
-    // Flags a leaf sets on a coarser neighbour, which may lie in another chunk.
-    theirs.truncate(n);
-    theirs.iter().for_each(|t| t.store(0, Relaxed));
-    theirs.resize_with(n, || AtomicU8::new(0));
-    let theirs = &theirs[..];
-    let unbalanced = AtomicBool::new(false);
-    east.par_chunks_mut(CHUNK)
+    let walked: Vec<(bool, Vec<(u32, u8)>)> = east
+        .par_chunks_mut(CHUNK)
         .zip(north.par_chunks_mut(CHUNK))
         .zip(flags.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(ci, ((es, ns), fs))| {
-            for (j, ((e, no), f)) in es.iter_mut().zip(ns.iter_mut()).zip(fs).enumerate() {
-                let i = ci * CHUNK + j;
+        .map(|(ci, ((es, ns), fs))| {
+            let first = ci * CHUNK;
+            // Flags for a coarser neighbour (always a later leaf) beyond this chunk.
+            let mut later: Vec<(u32, u8)> = Vec::new();
+            let mut unbalanced = false;
+            for j in 0..es.len() {
+                let i = first + j;
                 let k = leaves[i];
                 let l = k.level();
+                // The ancestors shared with the previous leaf keep their links.
+                for (d, link) in [(Dir::E, &mut es[j]), (Dir::N, &mut ns[j])] {
+                    if let Some(nb) = k.neighbour(d) {
+                        // East of a west child is its sibling, where the next leaf starts.
+                        *link = if d == Dir::E && k.child_index() & 1 == 0 {
+                            i as u32 + 1
+                        } else {
+                            gallop(leaves, i, nb.first_cell()) as u32
+                        };
+                    }
+                }
                 let mut own = 0u8;
                 for (side, d) in [(S, Dir::S), (W, Dir::W)] {
                     if k.neighbour(d).is_none() {
                         own |= BORDER[side];
                     }
                 }
-                for (d, link, mine, other) in [
-                    (Dir::E, &mut *e, FINER[E], FINER[W]),
-                    (Dir::N, &mut *no, FINER[N], FINER[S]),
+                for (t, mine, other, border) in [
+                    (es[j], FINER[E], FINER[W], BORDER[E]),
+                    (ns[j], FINER[N], FINER[S], BORDER[N]),
                 ] {
-                    if let Some(nb) = k.neighbour(d) {
-                        // East of a west child is its sibling, where the next leaf starts.
-                        let t = if d == Dir::E && k.child_index() & 1 == 0 {
-                            i + 1
-                        } else {
-                            gallop(leaves, i, nb.first_cell())
-                        };
-                        *link = t as u32;
-                        let lt = leaves[t].level();
-                        if lt > l {
-                            own |= mine;
-                        } else if lt < l {
-                            theirs[t].fetch_or(other, Relaxed);
-                        }
-                        if lt.abs_diff(l) > 1 {
-                            unbalanced.store(true, Relaxed);
-                        }
-                    } else {
-                        own |= if d == Dir::E { BORDER[E] } else { BORDER[N] };
+                    if t == NONE {
+                        own |= border;
+                        continue;
                     }
+                    let lt = leaves[t as usize].level();
+                    if lt > l {
+                        own |= mine;
+                    } else if lt < l {
+                        match fs.get_mut(t as usize - first) {
+                            Some(f) => *f |= other,
+                            None => later.push((t, other)),
+                        }
+                    }
+                    unbalanced |= lt.abs_diff(l) > 1;
                 }
-                *f = own;
+                fs[j] |= own;
             }
-        });
-    if unbalanced.into_inner() {
+            (unbalanced, later)
+        })
+        .collect();
+    if walked.iter().any(|w| w.0) {
         return Err(Error::InvalidTree("the tree is not edge-balanced".into()));
     }
-    flags
-        .par_chunks_mut(CHUNK)
-        .zip(theirs.par_chunks(CHUNK))
-        .for_each(|(fs, ts)| {
-            fs.iter_mut()
-                .zip(ts)
-                .for_each(|(f, t)| *f |= t.load(Relaxed))
-        });
+    for (t, other) in walked.into_iter().flat_map(|w| w.1) {
+        flags[t as usize] |= other;
+    }
     Ok(())
 }

@@ -248,7 +248,7 @@ impl Mesh {
         lap(&mut times.records);
 
         let mut found = std::mem::take(&mut scratch.links);
-        links(leaves, &mut found, &mut scratch.theirs)?;
+        links(leaves, &mut found)?;
         let Links { east, north, flags } = found;
         lap(&mut times.links);
         let mut ctx = Ctx {
@@ -316,7 +316,6 @@ impl Mesh {
 #[derive(Debug, Default)]
 pub(crate) struct MeshScratch {
     links: Links,
-    theirs: Vec<std::sync::atomic::AtomicU8>,
     labels1: Vec<[u32; 1]>,
     labels2: Vec<[u32; 2]>,
     vbase: Vec<u32>,

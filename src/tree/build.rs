@@ -140,11 +140,7 @@ fn point_leaves(cells: &[(Key, u32)]) -> Vec<Key> {
     if cells.len() <= 1 {
         return vec![Key::ROOT];
     }
-    // Level of the deepest common ancestor of two distinct cells.
-    let lca = |a: Key, b: Key| {
-        let z = (a.morton() ^ b.morton()).leading_zeros() - (64 - 2 * MAX_LEVEL);
-        z / 2
-    };
+    let lca = |a: Key, b: Key| a.common_level(b);
     let n = cells.len();
     let mut out = Vec::with_capacity(4 * n);
     let mut prev: Option<Key> = None;
