@@ -65,6 +65,23 @@ pub(super) const OWNED: [u8; 256] = {
     t
 };
 
+/// Per flag byte, the rank of each owned vertex (by bit position) among the leaf's owned
+/// vertices when all are kept: the offset of its index from the leaf's first.
+const RANK_ALL: [[u8; 8]; 256] = {
+    let mut t = [[0u8; 8]; 256];
+    let mut f = 0;
+    while f < 256 {
+        let m = OWNED[f];
+        let mut b = 0;
+        while b < 8 {
+            t[f][b] = (m & ((1u8 << b) - 1)).count_ones() as u8;
+            b += 1;
+        }
+        f += 1;
+    }
+    t
+};
+
 /// Bits set in `m` (a table: the default x86-64 target has no popcount instruction).
 #[inline]
 fn pop(m: u8) -> u32 {
@@ -103,19 +120,40 @@ impl Ctx<'_> {
     /// The vertices leaf `i` owns and numbers: all of [`owned_all`], or with a mesh domain the
     /// ones inside it (see `domain.rs`).
     #[inline]
-    pub(super) fn vmask(&self, i: usize) -> u8 {
-        match self.domain {
-            None => OWNED[self.flags[i] as usize],
-            Some(_) => self.vused[i],
+    fn vmask_of<const DOMAIN: bool>(&self, i: usize) -> u8 {
+        if DOMAIN {
+            self.vused[i]
+        } else {
+            OWNED[self.flags[i] as usize]
         }
     }
 
     /// The index of the vertex with bit `bit` of leaf `o`: its owner's first vertex and its
     /// rank among the owner's.
     #[inline]
-    fn index(&self, o: u32, bit: u8, vbase: &[u32]) -> u32 {
+    fn index<const DOMAIN: bool>(&self, o: u32, bit: u8, vbase: &[u32]) -> u32 {
         let o = o as usize;
-        vbase[o] + pop(self.vmask(o) & (bit - 1))
+        vbase[o] + self.rank::<DOMAIN>(o, bit)
+    }
+
+    /// How many vertices leaf `i` numbers.
+    #[inline]
+    fn owned_count(&self, i: usize) -> u32 {
+        // The rank of an eighth vertex, past the last.
+        match self.domain {
+            None => self.rank::<false>(i, 1 << 7),
+            Some(_) => self.rank::<true>(i, 1 << 7),
+        }
+    }
+
+    /// The rank of the vertex with bit `bit` among those leaf `o` numbers.
+    #[inline]
+    fn rank<const DOMAIN: bool>(&self, o: usize, bit: u8) -> u32 {
+        if DOMAIN {
+            pop(self.vused[o] & (bit - 1))
+        } else {
+            RANK_ALL[self.flags[o] as usize][bit.trailing_zeros() as usize] as u32
+        }
     }
 
     /// (triangles, boundary edges) of leaf `i`.
@@ -187,7 +225,7 @@ impl Ctx<'_> {
                         return [u32::MAX; 4];
                     }
                     *slot = t[0];
-                    t[0] += pop(self.vmask(i));
+                    t[0] += self.owned_count(i);
                     let (tr, b) = self.counts(i, cell);
                     t[1] += tr;
                     t[2] += b;
@@ -289,7 +327,15 @@ impl Ctx<'_> {
                 for (i, label) in (first..end).zip(&labels[first..end]) {
                     let cell = self.cell(i, &mut c);
                     let before = out.nt;
-                    self.fill_leaf(i, cell, vbase, label[0], &material, shift, &mut out);
+                    if N == 1 {
+                        self.fill_leaf::<false>(
+                            i, cell, vbase, label[0], &material, shift, &mut out,
+                        );
+                    } else {
+                        self.fill_leaf::<true>(
+                            i, cell, vbase, label[0], &material, shift, &mut out,
+                        );
+                    }
                     if out.nt > before {
                         ls[leaf] = (toff[ci] + before) as u32;
                         leaf += 1;
@@ -381,7 +427,7 @@ impl Ctx<'_> {
 
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn fill_leaf(
+    fn fill_leaf<const DOMAIN: bool>(
         &self,
         i: usize,
         cell: Option<&CellInfo>,
@@ -397,25 +443,28 @@ impl Ctx<'_> {
         let f = self.flags[i];
 
         // Owned vertices, in the order of `own`.
-        let (m, base) = (self.vmask(i), vbase[i]);
-        for (bit, dx, dy) in [
-            (own::SW, 0, 0),
-            (own::S_MID, h, 0),
-            (own::W_MID, 0, h),
-            (own::CENTRE, h, h),
-            (own::SE, s, 0),
-            (own::NW, 0, s),
-            (own::NE, s, s),
-        ] {
+        let (m, base) = (self.vmask_of::<DOMAIN>(i), vbase[i]);
+        let mut vertex = |bit: u8, dx: u32, dy: u32| {
             if m & bit != 0 {
                 out.vertex(x + dx, y + dy, shift);
             }
+        };
+        vertex(own::SW, 0, 0);
+        if f & 15 != 0 {
+            vertex(own::S_MID, h, 0);
+            vertex(own::W_MID, 0, h);
+            vertex(own::CENTRE, h, h);
+        }
+        if f & (BORDER[E] | BORDER[N]) != 0 {
+            vertex(own::SE, s, 0);
+            vertex(own::NW, 0, s);
+            vertex(own::NE, s, s);
         }
 
         let vertices = self.vertices_by(
             i,
-            |bit| base + pop(m & (bit - 1)),
-            |o, bit| self.index(o, bit, vbase),
+            |bit| base + self.rank::<DOMAIN>(i, bit),
+            |o, bit| self.index::<DOMAIN>(o, bit, vbase),
         );
         let dom = self.domain.is_some().then(|| self.leaf_domain(i));
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
