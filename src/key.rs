@@ -431,6 +431,12 @@ impl fmt::Debug for Key {
 /// of Q). This is the "complete" step of linear quadtrees: each emitted quadrant is the
 /// largest aligned one that starts at the current cell and ends before `before`.
 pub(crate) fn fill_gap(after: Option<Key>, before: Option<Key>, out: &mut Vec<Key>) {
+    fill_gap_with(after, before, |k| out.push(k));
+}
+
+/// [`fill_gap`], handing each quadrant to `emit`.
+#[inline]
+pub(crate) fn fill_gap_with(after: Option<Key>, before: Option<Key>, emit: impl FnMut(Key)) {
     // Work in Morton indices of finest cells: [lo, hi) is the gap.
     let lo = match after {
         Some(a) => a.morton() + 1,
@@ -440,12 +446,12 @@ pub(crate) fn fill_gap(after: Option<Key>, before: Option<Key>, out: &mut Vec<Ke
         Some(b) => b.morton(),
         None => 1u64 << (2 * MAX_LEVEL),
     };
-    fill_morton_range(lo, hi, out);
+    fill_morton_range(lo, hi, emit);
 }
 
-/// Appends the coarsest quadrants tiling finest cells `lo..hi` (Morton indices) in order.
+/// Hands `emit` the coarsest quadrants tiling finest cells `lo..hi` (Morton indices) in order.
 #[inline]
-pub(crate) fn fill_morton_range(mut lo: u64, hi: u64, out: &mut Vec<Key>) {
+fn fill_morton_range(mut lo: u64, hi: u64, mut emit: impl FnMut(Key)) {
     while lo < hi {
         // Largest power of 4 dividing lo (alignment) that also fits in the remaining span.
         let align = if lo == 0 {
@@ -456,7 +462,7 @@ pub(crate) fn fill_morton_range(mut lo: u64, hi: u64, out: &mut Vec<Key>) {
         let span = 63 - (hi - lo).leading_zeros(); // floor(log2(hi - lo))
         let e = align.min(span & !1); // exponent of the block: 4^(e/2) cells
         let level = MAX_LEVEL - e / 2;
-        out.push(Key((lo << LEVEL_BITS) | level as u64));
+        emit(Key((lo << LEVEL_BITS) | level as u64));
         lo += 1u64 << e;
     }
 }

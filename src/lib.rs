@@ -61,6 +61,7 @@ pub mod pointer;
 #[cfg(feature = "python")]
 #[allow(unsafe_code)]
 mod python;
+mod slices;
 mod tree;
 
 pub use error::Error;

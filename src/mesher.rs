@@ -10,6 +10,7 @@ use rayon::ThreadPool;
 
 use crate::error::Error;
 use crate::io::Format;
+use crate::key::Key;
 use crate::layout::geom::Layout;
 use crate::layout::{parse_layout, InputError, InputErrorKind};
 use crate::mesh::{Mesh, MeshScratch};
@@ -79,11 +80,14 @@ pub enum MesherError {
 }
 
 /// Buffers kept from one call to the next: the text of the last input file (so a batch of
-/// files reads into one allocation) and the mesh pass's per-leaf working buffers. (The tree's
-/// build and balance still allocate their own.)
+/// files reads into one allocation), the leaves of the built and of the balanced tree, and the
+/// mesh pass's per-leaf working buffers. (The build and the balance still make their smaller
+/// transient vectors afresh: per-thread pieces and per-level sets.)
 #[derive(Debug, Default)]
 struct Scratch {
     text: String,
+    built: Vec<Key>,
+    balanced: Vec<Key>,
     mesh: MeshScratch,
 }
 
@@ -166,14 +170,41 @@ impl Mesher {
     /// valid ([`crate::LayoutBuilder::build`], [`parse_layout`] and [`crate::read_layout`] make only
     /// valid ones); there is no size limit here, see [`Mesher::check_size`].
     pub fn mesh(&mut self, layout: &Layout) -> Result<Mesh, Error> {
+        let mut mesh = Mesh::default();
+        self.mesh_into(layout, &mut mesh)?;
+        Ok(mesh)
+    }
+
+    /// [`Mesher::mesh`] into the buffers of `mesh`, replacing what it held (on an error it is
+    /// left as it was). Meshing a batch of boards into one [`Mesh`] reuses its allocations, so
+    /// that a large board's output does not fault in fresh memory each time.
+    ///
+    /// ```
+    /// use mortonmesh::{LayoutBuilder, Mesh, Mesher};
+    /// let mut mesher = Mesher::default();
+    /// let mut mesh = Mesh::default();
+    /// for x in 1..4 {
+    ///     let layout = LayoutBuilder::new(16)
+    ///         .feature("pad", Some(1), vec![vec![vec![[x, 1], [x + 4, 1], [x + 4, 3], [x, 3]]]])
+    ///         .build()?;
+    ///     mesher.mesh_into(&layout, &mut mesh)?;
+    ///     assert_eq!(mesh, mesher.mesh(&layout)?);
+    /// }
+    /// # Ok::<(), mortonmesh::MesherError>(())
+    /// ```
+    pub fn mesh_into(&mut self, layout: &Layout, mesh: &mut Mesh) -> Result<(), Error> {
         let balance = self.balance;
-        let mut scratch = std::mem::take(&mut self.scratch.mesh);
-        let mesh = self.run(|| {
-            let tree = LinearTree::from_layout(layout).balance(balance);
-            Mesh::from_tree_in(layout, &tree, &mut scratch).map(|(mesh, _)| mesh)
+        let mut s = std::mem::take(&mut self.scratch);
+        let result = self.run(|| {
+            let built = LinearTree::from_layout_into(layout, std::mem::take(&mut s.built));
+            let (tree, _) = built.balance_into(balance, std::mem::take(&mut s.balanced));
+            s.built = built.into_leaves();
+            let result = Mesh::from_tree_in(layout, &tree, &mut s.mesh, mesh);
+            s.balanced = tree.into_leaves();
+            result
         });
-        self.scratch.mesh = scratch;
-        mesh
+        self.scratch = s;
+        result.map(|_| ())
     }
 
     /// Refuses a layout whose boundaries are longer than [`MAX_PERIMETER`] (its mesh would not

@@ -7,7 +7,8 @@
 use rayon::prelude::*;
 
 use crate::key::{Key, MAX_LEVEL};
-use crate::layout::geom::{steps, Layout, Point};
+use crate::layout::geom::{ring_edges, steps, Layout, Point};
+use crate::slices::split_slices;
 
 /// Sides of a cell, in counter-clockwise order from the bottom.
 pub(crate) const S: usize = 0;
@@ -37,25 +38,55 @@ impl CellInfo {
 }
 
 /// One record: cell, field (0..4 a side, 4 the diagonal), value.
-type Rec = (Key, u8, u32);
+pub(crate) type Rec = (Key, u8, u32);
 
 /// The boundary cells of a layout, sorted by key, one entry per cell.
 pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
+    let mut cells = Vec::new();
+    boundary_cells_into(layout, &mut Vec::new(), &mut cells);
+    cells
+}
+
+/// How many records the edge from `a` to `b` makes (see [`boundary_cells_into`]).
+fn edge_records(a: Point, b: Point, u: i64) -> usize {
+    let (st, n) = steps(a, b);
+    let per_step = if st[1] == 0 {
+        (a[1] < u) as i64 + (a[1] > 0) as i64
+    } else if st[0] == 0 {
+        (a[0] < u) as i64 + (a[0] > 0) as i64
+    } else {
+        1
+    };
+    (n * per_step) as usize
+}
+
+/// [`boundary_cells`] into `cells`, with `recs` for the unsorted records (both cleared first,
+/// their allocations reused).
+pub(crate) fn boundary_cells_into(layout: &Layout, recs: &mut Vec<Rec>, cells: &mut Vec<CellInfo>) {
     let d = layout.size_log2();
     let u = layout.size() as i64;
     let shift = MAX_LEVEL - d;
     let cell = |x: i64, y: i64| Key::from_xy((x as u32) << shift, (y as u32) << shift, d);
     // Rings with their feature and whether their left side is the interior.
     let rings: Vec<(u32, bool, &[Point])> = layout.rings().collect();
-    let mut recs: Vec<Rec> = rings
+    // Each ring writes its records into its own slice of `recs`, sized in advance.
+    let lens: Vec<usize> = rings
         .par_iter()
-        .flat_map_iter(|&(fi, left_inside, r)| {
+        .map(|&(_, _, r)| ring_edges(r).map(|(a, b)| edge_records(a, b, u)).sum())
+        .collect();
+    recs.clear();
+    recs.resize(lens.iter().sum(), (Key::ROOT, 0, 0));
+    rings
+        .par_iter()
+        .zip(split_slices(recs, &lens))
+        .for_each(|(&(fi, left_inside, r), out)| {
             let tag = (fi + 1) << 1;
-            let steps_total: i64 = crate::layout::geom::ring_edges(r)
-                .map(|(a, b)| steps(a, b).1)
-                .sum();
-            let mut out: Vec<Rec> = Vec::with_capacity(2 * steps_total as usize);
-            for (a, b) in crate::layout::geom::ring_edges(r) {
+            let mut k = 0;
+            let mut push = |rec: Rec| {
+                out[k] = rec;
+                k += 1;
+            };
+            for (a, b) in ring_edges(r) {
                 let (st, n) = steps(a, b);
                 for t in 0..n {
                     let (px, py) = (a[0] + t * st[0], a[1] + t * st[1]);
@@ -65,37 +96,36 @@ pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
                         // Horizontal: left of an eastward step is the cell above.
                         let above_inside = left_inside == (st[0] > 0);
                         if py < u {
-                            out.push((cell(cx, py), S as u8, tag | above_inside as u32));
+                            push((cell(cx, py), S as u8, tag | above_inside as u32));
                         }
                         if py > 0 {
-                            out.push((cell(cx, py - 1), N as u8, tag | !above_inside as u32));
+                            push((cell(cx, py - 1), N as u8, tag | !above_inside as u32));
                         }
                     } else if st[0] == 0 {
                         // Vertical: left of a northward step is the cell to the west.
                         let west_inside = left_inside == (st[1] > 0);
                         if px < u {
-                            out.push((cell(px, cy), W as u8, tag | !west_inside as u32));
+                            push((cell(px, cy), W as u8, tag | !west_inside as u32));
                         }
                         if px > 0 {
-                            out.push((cell(px - 1, cy), E as u8, tag | west_inside as u32));
+                            push((cell(px - 1, cy), E as u8, tag | west_inside as u32));
                         }
                     } else {
                         // Diagonal: the triangle above it is on the left of an eastward step.
                         let slash = st[0] == st[1];
                         let upper_inside = left_inside == (st[0] > 0);
                         let v = ((fi + 1) << 2) | (slash as u32) << 1 | upper_inside as u32;
-                        out.push((cell(cx, cy), 4, v));
+                        push((cell(cx, cy), 4, v));
                     }
                 }
             }
-            out
-        })
-        .collect();
-    // Sort by (cell, field) packed in one integer: the level bits of unit-cell keys are all D,
-    // so the field takes their place.
+            debug_assert_eq!(k, out.len());
+        });
+    // Sort by (cell, field) packed in one integer: the level bits of unit-cell keys are all
+    // D, so the field takes their place.
     recs.par_sort_unstable_by_key(|r| (r.0.raw() & !31) | r.1 as u64);
-    let mut cells: Vec<CellInfo> = Vec::with_capacity(recs.len() / 2 + 1);
-    for (k, field, v) in recs {
+    cells.clear();
+    for &(k, field, v) in recs.iter() {
         if cells.last().map(|c| c.key) != Some(k) {
             cells.push(CellInfo {
                 key: k,
@@ -108,7 +138,6 @@ pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
             f => c.sides[f as usize] = v,
         }
     }
-    cells
 }
 
 #[cfg(test)]

@@ -15,7 +15,8 @@ use rayon::prelude::*;
 
 use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::fill::OWNED;
-use crate::mesh::{reset, Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
+use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
+use crate::slices::reset;
 
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;

@@ -13,9 +13,9 @@ use crate::key::MAX_LEVEL;
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::{
-    emit_leaf, input_sides, offsets, reset, split_slices, Ctx, LeafVertices, Mesh, Sink, BORDER,
-    CHUNK, FINER,
+    emit_leaf, input_sides, offsets, Ctx, LeafVertices, Mesh, Sink, BORDER, CHUNK, FINER,
 };
+use crate::slices::{reset, split_slices};
 
 /// A leaf's owned vertices, one bit each, in the order they are numbered: SW, S-mid, W-mid,
 /// centre, and on the border of Q the SE, NW and NE corners.
@@ -264,13 +264,14 @@ impl Ctx<'_> {
         })
     }
 
-    /// The fill pass.
+    /// The fill pass, into `mesh`'s buffers (their allocations reused where large enough).
     pub(super) fn fill<const N: usize>(
         &self,
         layout: &Layout,
         plan: &Plan,
         labels: &[[u32; N]],
-    ) -> Mesh {
+        mesh: &mut Mesh,
+    ) {
         let n = self.leaves.len();
         let (vbase, totals, toff) = (&plan.vbase, &plan.totals, &plan.toff);
         let (nv, nt, nb, nl) = (plan.nv, plan.nt, plan.nb, plan.nl);
@@ -282,15 +283,13 @@ impl Ctx<'_> {
                 materials[lab as usize - 1]
             }
         };
-        let mut mesh = Mesh {
-            size_log2: layout.size_log2(),
-            vertices: vec![[0, 0]; nv],
-            triangles: vec![0; 3 * nt],
-            regions: vec![0; nt],
-            boundary_edges: vec![0; 2 * nb],
-            boundary_tags: vec![0; nb],
-            leaf_offsets: vec![0; nl + 1],
-        };
+        mesh.size_log2 = layout.size_log2();
+        sized(&mut mesh.vertices, nv);
+        sized(&mut mesh.triangles, 3 * nt);
+        sized(&mut mesh.regions, nt);
+        sized(&mut mesh.boundary_edges, 2 * nb);
+        sized(&mut mesh.boundary_tags, nb);
+        sized(&mut mesh.leaf_offsets, nl + 1);
         mesh.leaf_offsets[nl] = nt as u32;
         let lens = |t: usize, scale: usize| -> Vec<usize> {
             totals.iter().map(|x| x[t] as usize * scale).collect()
@@ -342,7 +341,6 @@ impl Ctx<'_> {
                     }
                 }
             });
-        mesh
     }
 
     /// The bit of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
@@ -468,6 +466,16 @@ impl Ctx<'_> {
         );
         let dom = self.domain.is_some().then(|| self.leaf_domain(i));
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
+    }
+}
+
+/// `v` as `n` default values: zeroed pages fresh from the allocator if its allocation is too
+/// small (so no page is touched twice), else the allocation it has.
+fn sized<T: Copy + Default>(v: &mut Vec<T>, n: usize) {
+    if v.capacity() < n {
+        *v = vec![T::default(); n];
+    } else {
+        reset(v, n, T::default());
     }
 }
 

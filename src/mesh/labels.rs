@@ -3,7 +3,8 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
-use crate::mesh::{reset, seed_labels, Ctx, Records, CHUNK};
+use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
+use crate::slices::reset;
 use crate::tree::gallop;
 
 impl Ctx<'_> {

@@ -11,7 +11,8 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{Dir, Key};
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::{reset, BORDER, CHUNK, FINER, NONE};
+use crate::mesh::{BORDER, CHUNK, FINER, NONE};
+use crate::slices::reset;
 use crate::tree::gallop;
 
 /// What the links pass finds, per leaf.

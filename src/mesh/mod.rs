@@ -34,7 +34,7 @@ use std::time::Instant;
 use crate::error::Error;
 use crate::key::Key;
 use crate::layout::geom::Layout;
-use crate::mesh::boundary::{boundary_cells, CellInfo, E, N};
+use crate::mesh::boundary::{boundary_cells_into, CellInfo, Rec, E, N};
 use crate::tree::Balance;
 use crate::tree::LinearTree;
 
@@ -163,23 +163,6 @@ fn offsets(totals: &[u32]) -> (Vec<usize>, usize) {
     (v, acc)
 }
 
-/// `v` as `n` copies of `value`, in the allocation it already has where that is large enough.
-fn reset<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
-    v.clear();
-    v.resize(n, value);
-}
-
-/// Splits `buf` into consecutive mutable slices of the given lengths.
-fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&'a mut [T]> {
-    let mut out = Vec::with_capacity(lens.len());
-    for &l in lens {
-        let (a, b) = buf.split_at_mut(l);
-        out.push(a);
-        buf = b;
-    }
-    out
-}
-
 impl Mesh {
     /// Meshes a layout: builds its quadtree, balances it (edge balance) and triangulates.
     ///
@@ -209,15 +192,19 @@ impl Mesh {
 
     /// [`Mesh::from_tree`], also giving the time each pass took (for benchmarks).
     pub fn from_tree_timed(layout: &Layout, tree: &LinearTree) -> Result<(Mesh, MeshTimes), Error> {
-        Mesh::from_tree_in(layout, tree, &mut MeshScratch::default())
+        let mut mesh = Mesh::default();
+        let times = Mesh::from_tree_in(layout, tree, &mut MeshScratch::default(), &mut mesh)?;
+        Ok((mesh, times))
     }
 
-    /// [`Mesh::from_tree_timed`] with its working buffers taken from, and left in, `scratch`.
+    /// [`Mesh::from_tree_timed`] with its working buffers taken from, and left in, `scratch`,
+    /// writing into `out`'s buffers (left as they were on an error).
     pub(crate) fn from_tree_in(
         layout: &Layout,
         tree: &LinearTree,
         scratch: &mut MeshScratch,
-    ) -> Result<(Mesh, MeshTimes), Error> {
+        out: &mut Mesh,
+    ) -> Result<MeshTimes, Error> {
         if tree.size_log2() != layout.size_log2() {
             return Err(Error::InvalidTree(format!(
                 "tree domain 2^{} differs from layout domain 2^{}",
@@ -242,9 +229,13 @@ impl Mesh {
             clock = now;
         };
 
-        let cells = boundary_cells(layout);
+        let mut cells = std::mem::take(&mut scratch.cells);
+        boundary_cells_into(layout, &mut scratch.recs, &mut cells);
         let dom_layout = layout.domain_layout();
-        let dcells = dom_layout.as_ref().map(boundary_cells);
+        let mut dcells = std::mem::take(&mut scratch.dcells);
+        if let Some(d) = &dom_layout {
+            boundary_cells_into(d, &mut scratch.recs, &mut dcells);
+        }
         lap(&mut times.records);
 
         let mut found = std::mem::take(&mut scratch.links);
@@ -257,8 +248,8 @@ impl Mesh {
                 cells: &cells,
                 containing: false,
             },
-            domain: dcells.as_deref().map(|cells| Records {
-                cells,
+            domain: dom_layout.is_some().then_some(Records {
+                cells: &dcells,
                 containing: true,
             }),
             east,
@@ -272,13 +263,14 @@ impl Mesh {
         // domain, which pieces of each leaf lie inside it, from the domain's own labels.
         // (One walk labels both.)
         let vbase = std::mem::take(&mut scratch.vbase);
-        let (mesh, plan) = match ctx.domain {
+        let plan = match ctx.domain {
             None => {
                 ctx.labels([ctx.copper], &mut scratch.labels1);
                 lap(&mut times.labels);
                 let plan = ctx.plan(vbase)?;
                 lap(&mut times.counts);
-                (ctx.fill(layout, &plan, &scratch.labels1), plan)
+                ctx.fill(layout, &plan, &scratch.labels1, out);
+                plan
             }
             Some(recs) => {
                 ctx.labels([ctx.copper, recs], &mut scratch.labels2);
@@ -293,7 +285,8 @@ impl Mesh {
                 lap(&mut times.domain);
                 let plan = ctx.plan(vbase)?;
                 lap(&mut times.counts);
-                (ctx.fill(layout, &plan, &scratch.labels2), plan)
+                ctx.fill(layout, &plan, &scratch.labels2, out);
+                plan
             }
         };
         lap(&mut times.fill);
@@ -306,15 +299,19 @@ impl Mesh {
             north: ctx.north,
             flags: ctx.flags,
         };
-        Ok((mesh, times))
+        (scratch.cells, scratch.dcells) = (cells, dcells);
+        Ok(times)
     }
 }
 
-/// The mesh pass's working buffers (per leaf: links, flags, labels, vertex bases, what the
-/// domain does), kept from one call to the next by a [`crate::Mesher`] so that a batch of
+/// The mesh pass's working buffers (the boundary records; per leaf: links, flags, labels,
+/// vertex bases, what the domain does), kept from one call to the next by a [`crate::Mesher`] so that a batch of
 /// boards reuses their allocations instead of faulting in fresh memory for each.
 #[derive(Debug, Default)]
 pub(crate) struct MeshScratch {
+    recs: Vec<Rec>,
+    cells: Vec<CellInfo>,
+    dcells: Vec<CellInfo>,
     links: Links,
     labels1: Vec<[u32; 1]>,
     labels2: Vec<[u32; 2]>,

@@ -20,6 +20,7 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
+use crate::slices::split_slices;
 use crate::tree::{gallop, LinearTree};
 
 /// Which neighbours the 2:1 condition covers.
@@ -311,8 +312,8 @@ fn count_leaves(sets: &[Vec<Key>], root: Key) -> usize {
     1 + 3 * internal
 }
 
-/// Streams out the leaves of the tree whose internal nodes are `sets`.
-fn leaves_from_sets(sets: &[Vec<Key>]) -> Vec<Key> {
+/// Streams out the leaves of the tree whose internal nodes are `sets` into `out`.
+fn leaves_from_sets(sets: &[Vec<Key>], out: &mut Vec<Key>) {
     // Cut the tree at a level with enough subtrees to keep both cores busy.
     const CUT: u32 = 5;
     let mut tasks = Vec::new();
@@ -329,19 +330,12 @@ fn leaves_from_sets(sets: &[Vec<Key>]) -> Vec<Key> {
         }
     }
     let counts: Vec<usize> = tasks.par_iter().map(|&t| count_leaves(sets, t)).collect();
-    let mut out = vec![Key::ROOT; counts.iter().sum()];
-    let mut slices = Vec::with_capacity(tasks.len());
-    let mut rest: &mut [Key] = &mut out;
-    for &c in &counts {
-        let (a, b) = rest.split_at_mut(c);
-        slices.push(a);
-        rest = b;
-    }
+    out.clear();
+    out.resize(counts.iter().sum(), Key::ROOT);
     tasks
         .par_iter()
-        .zip(slices.into_par_iter())
+        .zip(split_slices(out, &counts))
         .for_each(|(&t, s)| emit_subtree(sets, t, s));
-    out
 }
 
 impl LinearTree {
@@ -369,14 +363,26 @@ impl LinearTree {
 
     /// [`LinearTree::balance`], also returning the sizes of its transient buffers.
     pub fn balance_with_stats(&self, kind: Balance) -> (LinearTree, BalanceStats) {
+        self.balance_into(kind, Vec::new())
+    }
+
+    /// [`LinearTree::balance_with_stats`], the leaves written into `buf` (cleared first),
+    /// whose allocation is reused where it is large enough.
+    pub(crate) fn balance_into(
+        &self,
+        kind: Balance,
+        mut buf: Vec<Key>,
+    ) -> (LinearTree, BalanceStats) {
         let mut stats = BalanceStats::default();
         if self.depth() <= 1 {
-            return (self.clone(), stats);
+            buf.clear();
+            buf.extend_from_slice(self.leaves());
+        } else {
+            let sets = internal_sets(self, kind, &mut stats);
+            leaves_from_sets(&sets, &mut buf);
         }
-        let sets = internal_sets(self, kind, &mut stats);
-        let leaves = leaves_from_sets(&sets);
         (
-            LinearTree::from_sorted_unchecked(self.size_log2(), leaves),
+            LinearTree::from_sorted_unchecked(self.size_log2(), buf),
             stats,
         )
     }

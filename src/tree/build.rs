@@ -8,8 +8,9 @@
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::key::{fill_gap, Key, MAX_LEVEL};
-use crate::layout::geom::{steps, Layout};
+use crate::key::{fill_gap, fill_gap_with, Key, MAX_LEVEL};
+use crate::layout::geom::{steps, Layout, Point};
+use crate::slices::split_slices;
 use crate::tree::{point_cell, LinearTree};
 
 /// The book's point quadtree: split while a square holds more than one point.
@@ -173,44 +174,49 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         let lo = if v % 2 == 0 { v / 2 - 1 } else { v / 2 };
         (lo.max(0), (v / 2).min(nb - 1))
     };
-    let edges: Vec<_> = layout.edges().collect();
-    let mut blocks: Vec<Key> = edges
+    let edge_blocks = |a: Point, b: Point, emit: &mut dyn FnMut(Key)| {
+        let (st, n) = steps(a, b);
+        let mut rect = |(xl, xh): (i64, i64), (yl, yh): (i64, i64)| {
+            for by in yl..=yh {
+                for bx in xl..=xh {
+                    emit(key(bx, by));
+                }
+            }
+        };
+        if st[0] == 0 || st[1] == 0 {
+            // Axis-parallel: one rectangle of blocks.
+            let x = (span(a[0].min(b[0])).0, span(a[0].max(b[0])).1);
+            let y = (span(a[1].min(b[1])).0, span(a[1].max(b[1])).1);
+            rect(x, y);
+        } else {
+            // Diagonal: the blocks around each lattice point on it.
+            for t in 0..=n {
+                rect(span(a[0] + t * st[0]), span(a[1] + t * st[1]));
+            }
+        }
+    };
+    // Each edge counts its blocks, then writes them into its slice of `blocks`.
+    let edges: Vec<(Point, Point)> = layout.edges().map(|e| (e.a, e.b)).collect();
+    let lens: Vec<usize> = edges
         .par_iter()
-        .with_min_len(64)
-        .fold(Vec::new, |mut out, e| {
-            let (st, n) = steps(e.a, e.b);
-            if st[0] == 0 || st[1] == 0 {
-                // Axis-parallel: one rectangle of blocks.
-                let (xl, _) = span(e.a[0].min(e.b[0]));
-                let (_, xh) = span(e.a[0].max(e.b[0]));
-                let (yl, _) = span(e.a[1].min(e.b[1]));
-                let (_, yh) = span(e.a[1].max(e.b[1]));
-                for by in yl..=yh {
-                    for bx in xl..=xh {
-                        out.push(key(bx, by));
-                    }
-                }
-            } else {
-                // Diagonal: the blocks around each lattice point on it.
-                for t in 0..=n {
-                    let (px, py) = (e.a[0] + t * st[0], e.a[1] + t * st[1]);
-                    let (xl, xh) = span(px);
-                    let (yl, yh) = span(py);
-                    for by in yl..=yh {
-                        for bx in xl..=xh {
-                            out.push(key(bx, by));
-                        }
-                    }
-                }
-            }
-            out
+        .map(|&(a, b)| {
+            let mut n = 0;
+            edge_blocks(a, b, &mut |_| n += 1);
+            n
         })
-        .reduce(Vec::new, |mut a, mut b| {
-            if a.len() < b.len() {
-                std::mem::swap(&mut a, &mut b);
-            }
-            a.extend_from_slice(&b);
-            a
+        .collect();
+    let mut blocks = Vec::new();
+    blocks.resize(lens.iter().sum(), Key::ROOT);
+    edges
+        .par_iter()
+        .zip(split_slices(&mut blocks, &lens))
+        .with_min_len(64)
+        .for_each(|(&(a, b), out)| {
+            let mut k = 0;
+            edge_blocks(a, b, &mut |key| {
+                out[k] = key;
+                k += 1;
+            });
         });
     blocks.par_sort_unstable();
     blocks.dedup();
@@ -312,30 +318,54 @@ impl LinearTree {
     /// assert_eq!(t.depth(), 3);
     /// ```
     pub fn from_layout(layout: &Layout) -> LinearTree {
+        LinearTree::from_layout_into(layout, Vec::new())
+    }
+
+    /// [`LinearTree::from_layout`], its leaves written into `buf` (cleared first), whose
+    /// allocation is reused where it is large enough.
+    pub(crate) fn from_layout_into(layout: &Layout, mut buf: Vec<Key>) -> LinearTree {
         let d = layout.size_log2();
         let blocks = all_blocks(layout);
+        buf.clear();
         if blocks.is_empty() {
-            return LinearTree::from_sorted_unchecked(d, vec![Key::ROOT]);
+            buf.push(Key::ROOT);
+            return LinearTree::from_sorted_unchecked(d, buf);
         }
+        // Each chunk of blocks counts its leaves, then writes them into its slice of `buf`.
         const CHUNK: usize = 1 << 12;
-        let parts: Vec<Vec<Key>> = blocks
+        let chunk_leaves = |ci: usize, ch: &[Key], emit: &mut dyn FnMut(Key)| {
+            let mut prev = (ci > 0).then(|| blocks[ci * CHUNK - 1].last_cell());
+            for b in ch {
+                fill_gap_with(prev, Some(b.first_cell()), &mut *emit);
+                (0..4).for_each(|i| emit(b.child_unchecked(i)));
+                prev = Some(b.last_cell());
+            }
+            if (ci + 1) * CHUNK >= blocks.len() {
+                fill_gap_with(prev, None, emit);
+            }
+        };
+        let lens: Vec<usize> = blocks
             .par_chunks(CHUNK)
             .enumerate()
             .map(|(ci, ch)| {
-                let mut out = Vec::with_capacity(ch.len() * 8);
-                let mut prev = (ci > 0).then(|| blocks[ci * CHUNK - 1].last_cell());
-                for b in ch {
-                    fill_gap(prev, Some(b.first_cell()), &mut out);
-                    out.extend([0, 1, 2, 3].map(|i| b.child_unchecked(i)));
-                    prev = Some(b.last_cell());
-                }
-                if (ci + 1) * CHUNK >= blocks.len() {
-                    fill_gap(prev, None, &mut out);
-                }
-                out
+                let mut n = 0;
+                chunk_leaves(ci, ch, &mut |_| n += 1);
+                n
             })
             .collect();
-        LinearTree::from_sorted_unchecked(d, parts.concat())
+        buf.resize(lens.iter().sum(), Key::ROOT);
+        blocks
+            .par_chunks(CHUNK)
+            .enumerate()
+            .zip(split_slices(&mut buf, &lens))
+            .for_each(|((ci, ch), out)| {
+                let mut k = 0;
+                chunk_leaves(ci, ch, &mut |key| {
+                    out[k] = key;
+                    k += 1;
+                });
+            });
+        LinearTree::from_sorted_unchecked(d, buf)
     }
 }
 
