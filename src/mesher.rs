@@ -80,13 +80,13 @@ pub enum MesherError {
 }
 
 /// Buffers kept from one call to the next: the text of the last input file (so a batch of
-/// files reads into one allocation), the leaves of the built and of the balanced tree, and the
-/// mesh pass's per-leaf working buffers. (The build and the balance still make their smaller
-/// transient vectors afresh: per-thread pieces and per-level sets.)
+/// files reads into one allocation), the leaves of the balanced tree, and the mesh pass's
+/// working buffers. Only what the mesh pass holds anyway is kept, so that keeping it does not
+/// raise the peak memory: the unbalanced tree, the build's block list, the balance's per-level
+/// sets and the unsorted boundary records are made afresh (the allocator recycles them).
 #[derive(Debug, Default)]
 struct Scratch {
     text: String,
-    built: Vec<Key>,
     balanced: Vec<Key>,
     mesh: MeshScratch,
 }
@@ -196,9 +196,9 @@ impl Mesher {
         let balance = self.balance;
         let mut s = std::mem::take(&mut self.scratch);
         let result = self.run(|| {
-            let built = LinearTree::from_layout_into(layout, std::mem::take(&mut s.built));
+            let built = LinearTree::from_layout(layout);
             let (tree, _) = built.balance_into(balance, std::mem::take(&mut s.balanced));
-            s.built = built.into_leaves();
+            drop(built);
             let result = Mesh::from_tree_in(layout, &tree, &mut s.mesh, mesh);
             s.balanced = tree.into_leaves();
             result

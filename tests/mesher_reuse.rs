@@ -58,11 +58,12 @@ fn a_batch_into_one_mesh_reuses_the_buffers() {
     let again = allocated_by(|| mesher.mesh_into(&layout, &mut mesh).unwrap());
     assert_eq!(mesh, fresh);
     assert_eq!(mesh, mesher.mesh(&layout).unwrap());
-    // What is left are the build's and the balance's small transients (block lists,
-    // per-level sets): about an eighth.
+    // The output, the balanced leaves and the mesh pass's buffers are reused; what is left is
+    // made afresh on purpose (the unbalanced tree, the build's blocks, the balance's sets, the
+    // unsorted records: kept, they would raise the peak memory), about a fifth.
     assert!(first > 16 << 20, "{first} bytes");
     assert!(
-        again * 5 < first,
+        again * 4 < first,
         "first call {first} bytes, second {again}"
     );
 }

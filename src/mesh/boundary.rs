@@ -38,12 +38,12 @@ impl CellInfo {
 }
 
 /// One record: cell, field (0..4 a side, 4 the diagonal), value.
-pub(crate) type Rec = (Key, u8, u32);
+type Rec = (Key, u8, u32);
 
 /// The boundary cells of a layout, sorted by key, one entry per cell.
 pub(crate) fn boundary_cells(layout: &Layout) -> Vec<CellInfo> {
     let mut cells = Vec::new();
-    boundary_cells_into(layout, &mut Vec::new(), &mut cells);
+    boundary_cells_into(layout, &mut cells);
     cells
 }
 
@@ -60,9 +60,9 @@ fn edge_records(a: Point, b: Point, u: i64) -> usize {
     (n * per_step) as usize
 }
 
-/// [`boundary_cells`] into `cells`, with `recs` for the unsorted records (both cleared first,
-/// their allocations reused).
-pub(crate) fn boundary_cells_into(layout: &Layout, recs: &mut Vec<Rec>, cells: &mut Vec<CellInfo>) {
+/// [`boundary_cells`] into `cells` (cleared first, its allocation reused). The records are
+/// made afresh and freed before the mesh pass goes on, so that they do not add to its peak.
+pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let d = layout.size_log2();
     let u = layout.size() as i64;
     let shift = MAX_LEVEL - d;
@@ -74,11 +74,10 @@ pub(crate) fn boundary_cells_into(layout: &Layout, recs: &mut Vec<Rec>, cells: &
         .par_iter()
         .map(|&(_, _, r)| ring_edges(r).map(|(a, b)| edge_records(a, b, u)).sum())
         .collect();
-    recs.clear();
-    recs.resize(lens.iter().sum(), (Key::ROOT, 0, 0));
+    let mut recs: Vec<Rec> = vec![(Key::ROOT, 0, 0); lens.iter().sum()];
     rings
         .par_iter()
-        .zip(split_slices(recs, &lens))
+        .zip(split_slices(&mut recs, &lens))
         .for_each(|(&(fi, left_inside, r), out)| {
             let tag = (fi + 1) << 1;
             let mut k = 0;

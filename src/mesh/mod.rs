@@ -34,7 +34,7 @@ use std::time::Instant;
 use crate::error::Error;
 use crate::key::Key;
 use crate::layout::geom::Layout;
-use crate::mesh::boundary::{boundary_cells_into, CellInfo, Rec, E, N};
+use crate::mesh::boundary::{boundary_cells_into, CellInfo, E, N};
 use crate::tree::Balance;
 use crate::tree::LinearTree;
 
@@ -230,11 +230,11 @@ impl Mesh {
         };
 
         let mut cells = std::mem::take(&mut scratch.cells);
-        boundary_cells_into(layout, &mut scratch.recs, &mut cells);
+        boundary_cells_into(layout, &mut cells);
         let dom_layout = layout.domain_layout();
         let mut dcells = std::mem::take(&mut scratch.dcells);
         if let Some(d) = &dom_layout {
-            boundary_cells_into(d, &mut scratch.recs, &mut dcells);
+            boundary_cells_into(d, &mut dcells);
         }
         lap(&mut times.records);
 
@@ -309,7 +309,6 @@ impl Mesh {
 /// boards reuses their allocations instead of faulting in fresh memory for each.
 #[derive(Debug, Default)]
 pub(crate) struct MeshScratch {
-    recs: Vec<Rec>,
     cells: Vec<CellInfo>,
     dcells: Vec<CellInfo>,
     links: Links,

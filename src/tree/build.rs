@@ -318,15 +318,9 @@ impl LinearTree {
     /// assert_eq!(t.depth(), 3);
     /// ```
     pub fn from_layout(layout: &Layout) -> LinearTree {
-        LinearTree::from_layout_into(layout, Vec::new())
-    }
-
-    /// [`LinearTree::from_layout`], its leaves written into `buf` (cleared first), whose
-    /// allocation is reused where it is large enough.
-    pub(crate) fn from_layout_into(layout: &Layout, mut buf: Vec<Key>) -> LinearTree {
         let d = layout.size_log2();
         let blocks = all_blocks(layout);
-        buf.clear();
+        let mut buf = Vec::new();
         if blocks.is_empty() {
             buf.push(Key::ROOT);
             return LinearTree::from_sorted_unchecked(d, buf);
