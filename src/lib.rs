@@ -40,7 +40,8 @@
 //! [`board`] generates PCB-like layouts. See `docs/ALGORITHM.md` for how it works.
 //!
 //! For embedding: [`Mesher`] runs the whole pipeline with fixed options on a chosen thread
-//! pool, [`LayoutBuilder`] makes layouts from integer rings without GeoJSON (validated exactly
+//! pool, keeping its working buffers from one board to the next ([`Mesher::mesh_into`] reuses
+//! a [`Mesh`]'s too), [`LayoutBuilder`] makes layouts from integer rings without GeoJSON (validated exactly
 //! as GeoJSON is), and [`Mesh::locate`] / [`Mesh::locator`] find the triangle under a point.
 //! The C ABI (`src/capi/mortonmesh.h`, `libmortonmesh.a` / `.so`) and the Python package
 //! (`pip install .`, feature `python`) are thin wrappers around these; see the README.
