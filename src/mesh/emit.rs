@@ -84,6 +84,7 @@ impl LeafDomain {
 /// boundary take the place of those on the border of Q: after the input segments come the
 /// domain's diagonal, the E side's and the N side's pieces where the domain ends there, then
 /// the sides on the border of Q that are inside. Each is oriented with the domain on its left.
+#[inline(always)]
 pub(crate) fn emit_leaf(
     v: &LeafVertices,
     flags: u8,
