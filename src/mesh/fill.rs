@@ -205,8 +205,7 @@ impl Ctx<'_> {
 
     /// The count pass. Errors if the tree is not an edge-balanced refinement of the layout's.
     pub(super) fn plan(&self, mut vbase: Vec<u32>) -> Result<Plan, Error> {
-        let n = self.leaves.len();
-        reset(&mut vbase, n, 0);
+        reset(&mut vbase, self.leaves.len(), 0);
         let totals: Vec<[u32; 4]> = vbase
             .par_chunks_mut(CHUNK)
             .enumerate()
@@ -217,23 +216,47 @@ impl Ctx<'_> {
                 for (j, slot) in vb.iter_mut().enumerate() {
                     let i = first + j;
                     let cell = self.cell(i, &mut c);
-                    if cell.is_some_and(|c| c.diag != 0) && self.steiner(i)
-                        || !self.side_balanced(i)
-                    {
-                        // Neither happens for a balanced tree of the layout: a cut cell is a
-                        // unit square, and a finer side has exactly two leaves.
-                        return [u32::MAX; 4];
-                    }
-                    *slot = t[0];
-                    t[0] += self.owned_count(i);
-                    let (tr, b) = self.counts(i, cell);
-                    t[1] += tr;
-                    t[2] += b;
-                    t[3] += (tr > 0) as u32;
+                    self.count_leaf(i, cell, slot, &mut t);
                 }
                 t
             })
             .collect();
+        self.plan_from(vbase, totals)
+    }
+
+    /// Counts leaf `i` (with its features' boundary record) into its chunk's totals `t`, its
+    /// first vertex (within the chunk) into `slot`; `t` becomes all `u32::MAX` if the tree is
+    /// not an edge-balanced refinement of the layout's.
+    #[inline]
+    pub(super) fn count_leaf(
+        &self,
+        i: usize,
+        cell: Option<&CellInfo>,
+        slot: &mut u32,
+        t: &mut [u32; 4],
+    ) {
+        if cell.is_some_and(|c| c.diag != 0) && self.steiner(i) || !self.side_balanced(i) {
+            // Neither happens for a balanced tree of the layout: a cut cell is a unit square,
+            // and a finer side has exactly two leaves.
+            *t = [u32::MAX; 4];
+        }
+        if t[0] == u32::MAX {
+            return;
+        }
+        *slot = t[0];
+        t[0] += self.owned_count(i);
+        let (tr, b) = self.counts(i, cell);
+        t[1] += tr;
+        t[2] += b;
+        t[3] += (tr > 0) as u32;
+    }
+
+    /// The plan from the per-leaf vertex bases within their chunks and the chunks' totals.
+    pub(super) fn plan_from(
+        &self,
+        mut vbase: Vec<u32>,
+        totals: Vec<[u32; 4]>,
+    ) -> Result<Plan, Error> {
         if totals.iter().any(|t| t[0] == u32::MAX) {
             return Err(Error::InvalidTree(
                 "the tree is not edge-balanced, or not a refinement of the layout's".into(),

@@ -20,25 +20,40 @@ impl Ctx<'_> {
     ///
     /// `recs` are the features' records, and (for a mesh domain) the domain's, whose labels
     /// are then 1 inside the domain and 0 outside: one walk labels both, sharing the pushers.
-    pub(super) fn labels<const N: usize>(&self, recs: [Records<'_>; N], lab: &mut Vec<[u32; N]>) {
+    ///
+    /// With `COUNT` (no domain), the walk also does the count pass ([`Ctx::count_leaf`]) into
+    /// `vbase` and returns the chunks' totals (else `vbase` is only sized, and none returned).
+    pub(super) fn labels<const N: usize, const COUNT: bool>(
+        &self,
+        recs: [Records<'_>; N],
+        lab: &mut Vec<[u32; N]>,
+        vbase: &mut Vec<u32>,
+    ) -> Vec<[u32; 4]> {
         const PLACEHOLDER: u32 = 1 << 31;
         let n = self.leaves.len();
         reset(lab, n, [0u32; N]);
-        let tables: Vec<Vec<(u32, usize)>> = lab
+        reset(vbase, n, 0);
+        let (tables, totals): (Vec<Vec<(u32, usize)>>, Vec<[u32; 4]>) = lab
             .par_chunks_mut(CHUNK)
+            .zip(vbase.par_chunks_mut(CHUNK))
             .enumerate()
-            .map(|(ci, labs)| {
+            .map(|(ci, (labs, vb))| {
                 let first = ci * CHUNK;
                 let end = first + labs.len();
                 let mut done = bitvec::bitvec![0; labs.len()];
                 let mut table: Vec<(u32, usize)> = Vec::new();
                 let mut cursors = recs.map(|r| r.cursor(self.leaves[first]));
+                let mut t = [0u32; 4];
                 for j in 0..labs.len() {
                     let i = first + j;
                     let k = self.leaves[i];
                     let mut seeds = [None; N];
                     for (s, seed) in seeds.iter_mut().enumerate() {
-                        *seed = recs[s].at(k, &mut cursors[s]).and_then(seed_labels);
+                        let rec = recs[s].at(k, &mut cursors[s]);
+                        if COUNT && s == 0 {
+                            self.count_leaf(i, rec, &mut vb[j], &mut t);
+                        }
+                        *seed = rec.and_then(seed_labels);
                     }
                     // A leaf neither seeded nor pushed within the chunk asks its pusher.
                     let pushed = if !done[j] && seeds.iter().any(Option::is_none) {
@@ -67,9 +82,9 @@ impl Ctx<'_> {
                         }
                     }
                 }
-                table
+                (table, t)
             })
-            .collect();
+            .unzip();
         // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
         let mut resolved: Vec<Vec<[u32; N]>> = Vec::with_capacity(tables.len());
         for table in &tables {
@@ -101,6 +116,11 @@ impl Ctx<'_> {
                     }
                 }
             });
+        if COUNT {
+            totals
+        } else {
+            Vec::new()
+        }
     }
 
     /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E

@@ -8,9 +8,10 @@
 //!
 //! The pass is a few parallel sweeps over the Morton-ordered leaves, one file each:
 //! `boundary.rs` (the boundary records, sorted by cell), `links.rs` (east and north neighbours,
-//! finer sides), `labels.rs` (regions along Morton order), `domain.rs` (what the mesh domain
-//! keeps), `fill.rs` (counts, prefix sums, and every leaf writing its slices through the
-//! per-leaf emitter of `emit.rs`). [`Mesh::from_tree_timed`] times each.
+//! finer sides), `labels.rs` (regions along Morton order, and without a domain the counts in the
+//! same walk), `domain.rs` (what the mesh domain keeps), `fill.rs` (counts, prefix sums, and
+//! every leaf writing its slices through the per-leaf emitter of `emit.rs`).
+//! [`Mesh::from_tree_timed`] times each.
 //!
 //! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
 
@@ -262,18 +263,19 @@ impl Mesh {
         // Labels along Morton order: [piece touching E side, piece touching N side]. With a
         // domain, which pieces of each leaf lie inside it, from the domain's own labels.
         // (One walk labels both.)
-        let vbase = std::mem::take(&mut scratch.vbase);
+        let mut vbase = std::mem::take(&mut scratch.vbase);
         let plan = match ctx.domain {
             None => {
-                ctx.labels([ctx.copper], &mut scratch.labels1);
+                // The count pass runs in the labels walk.
+                let totals = ctx.labels::<1, true>([ctx.copper], &mut scratch.labels1, &mut vbase);
                 lap(&mut times.labels);
-                let plan = ctx.plan(vbase)?;
+                let plan = ctx.plan_from(vbase, totals)?;
                 lap(&mut times.counts);
                 ctx.fill(layout, &plan, &scratch.labels1, out);
                 plan
             }
             Some(recs) => {
-                ctx.labels([ctx.copper, recs], &mut scratch.labels2);
+                ctx.labels::<2, false>([ctx.copper, recs], &mut scratch.labels2, &mut vbase);
                 lap(&mut times.labels);
                 ctx.domain_sides(recs, &scratch.labels2, &mut scratch.dsides);
                 let (mut dleaf, mut vused) = (
@@ -327,12 +329,13 @@ pub struct MeshTimes {
     pub records: f64,
     /// East and north links, finer and border flags.
     pub links: f64,
-    /// Region labels along Morton order (and the domain's, in the same walk).
+    /// Region labels along Morton order (and the domain's, in the same walk); without a
+    /// domain, the per-leaf counts too (they need nothing the labels walk does not have).
     pub labels: f64,
     /// With a domain: which pieces of each leaf and which vertices are inside it (its labels
     /// are in `labels`, walked with the features').
     pub domain: f64,
-    /// Per-leaf counts and their prefix sums.
+    /// The prefix sums of the counts, and with a domain the per-leaf counts themselves.
     pub counts: f64,
     /// Writing vertices, triangles, regions and boundary edges.
     pub fill: f64,
