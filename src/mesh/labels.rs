@@ -7,6 +7,9 @@ use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
 use crate::slices::reset;
 use crate::tree::gallop;
 
+/// A chunk's placeholders: per placeholder, the earlier leaf that pushes and the piece it pushes.
+type Pushers = Vec<(u32, usize)>;
+
 impl Ctx<'_> {
     /// Region labels (feature + 1, or 0) per leaf. A boundary cell is labelled from its record;
     /// any other leaf takes the label its pusher pushes: the earlier leaf whose east or north
@@ -33,7 +36,7 @@ impl Ctx<'_> {
         let n = self.leaves.len();
         reset(lab, n, [0u32; N]);
         reset(vbase, n, 0);
-        let (tables, totals): (Vec<Vec<(u32, usize)>>, Vec<[u32; 4]>) = lab
+        let (tables, totals): (Vec<Pushers>, Vec<[u32; 4]>) = lab
             .par_chunks_mut(CHUNK)
             .zip(vbase.par_chunks_mut(CHUNK))
             .enumerate()
@@ -41,7 +44,7 @@ impl Ctx<'_> {
                 let first = ci * CHUNK;
                 let end = first + labs.len();
                 let mut done = bitvec::bitvec![0; labs.len()];
-                let mut table: Vec<(u32, usize)> = Vec::new();
+                let mut table: Pushers = Vec::new();
                 let mut cursors = recs.map(|r| r.cursor(self.leaves[first]));
                 let mut t = [0u32; 4];
                 for j in 0..labs.len() {
