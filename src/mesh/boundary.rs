@@ -60,8 +60,68 @@ fn edge_records(a: Point, b: Point, u: i64) -> usize {
     (n * per_step) as usize
 }
 
+/// Hands `emit` the records of one ring (feature `fi`, interior on its left if `left_inside`)
+/// in a square of side `u`, with `cell` the key of the unit cell at a point.
+#[inline]
+fn ring_records(
+    fi: u32,
+    left_inside: bool,
+    r: &[Point],
+    u: i64,
+    cell: impl Fn(i64, i64) -> Key,
+    mut emit: impl FnMut(Rec),
+) {
+    let tag = (fi + 1) << 1;
+    for (a, b) in ring_edges(r) {
+        let (st, n) = steps(a, b);
+        for t in 0..n {
+            let (px, py) = (a[0] + t * st[0], a[1] + t * st[1]);
+            let (qx, qy) = (px + st[0], py + st[1]);
+            let (cx, cy) = (px.min(qx), py.min(qy));
+            if st[1] == 0 {
+                // Horizontal: left of an eastward step is the cell above.
+                let above_inside = left_inside == (st[0] > 0);
+                if py < u {
+                    emit((cell(cx, py), S as u8, tag | above_inside as u32));
+                }
+                if py > 0 {
+                    emit((cell(cx, py - 1), N as u8, tag | !above_inside as u32));
+                }
+            } else if st[0] == 0 {
+                // Vertical: left of a northward step is the cell to the west.
+                let west_inside = left_inside == (st[1] > 0);
+                if px < u {
+                    emit((cell(px, cy), W as u8, tag | !west_inside as u32));
+                }
+                if px > 0 {
+                    emit((cell(px - 1, cy), E as u8, tag | west_inside as u32));
+                }
+            } else {
+                // Diagonal: the triangle above it is on the left of an eastward step.
+                let slash = st[0] == st[1];
+                let upper_inside = left_inside == (st[0] > 0);
+                let v = ((fi + 1) << 2) | (slash as u32) << 1 | upper_inside as u32;
+                emit((cell(cx, cy), 4, v));
+            }
+        }
+    }
+}
+
+/// A record's sort key, (cell, field) in one integer: the level bits of unit-cell keys are all
+/// D, so the field takes their place.
+#[inline]
+fn sort_key(r: &Rec) -> u64 {
+    (r.0.raw() & !31) | r.1 as u64
+}
+
 /// [`boundary_cells`] into `cells` (cleared first, its allocation reused). The records are
 /// made afresh and freed before the mesh pass goes on, so that they do not add to its peak.
+///
+/// The records are sorted by a radix step fused into their generation: groups of rings count
+/// their records per bucket of the cells' top Morton bits, then write each record straight
+/// into its group's slice of its bucket; each bucket (a few thousand records) is then sorted on
+/// its own, in cache. Every record's place is fixed by the counts, so the result does not
+/// depend on the threads (and (cell, field) is unique: the features' boundaries are disjoint).
 pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let d = layout.size_log2();
     let u = layout.size() as i64;
@@ -69,60 +129,61 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let cell = |x: i64, y: i64| Key::from_xy((x as u32) << shift, (y as u32) << shift, d);
     // Rings with their feature and whether their left side is the interior.
     let rings: Vec<(u32, bool, &[Point])> = layout.rings().collect();
-    // Each ring writes its records into its own slice of `recs`, sized in advance.
     let lens: Vec<usize> = rings
         .par_iter()
         .map(|&(_, _, r)| ring_edges(r).map(|(a, b)| edge_records(a, b, u)).sum())
         .collect();
-    let mut recs: Vec<Rec> = vec![(Key::ROOT, 0, 0); lens.iter().sum()];
-    rings
+    let total: usize = lens.iter().sum();
+    // Groups of consecutive rings with about equal numbers of records.
+    let groups = 4 * rayon::current_num_threads();
+    let mut starts = vec![0];
+    let mut acc = 0;
+    for (i, &l) in lens.iter().enumerate() {
+        acc += l;
+        if acc * groups >= total * starts.len() && i + 1 < lens.len() {
+            starts.push(i + 1);
+        }
+    }
+    starts.push(rings.len());
+    let group_rings: Vec<&[(u32, bool, &[Point])]> =
+        starts.windows(2).map(|w| &rings[w[0]..w[1]]).collect();
+    let bits = (2 * d).min(10);
+    let nb = 1usize << bits;
+    let bucket = |k: Key| (k.raw() >> 1 >> (62 - bits)) as usize;
+    let each = |g: &[(u32, bool, &[Point])], emit: &mut dyn FnMut(Rec)| {
+        for &(fi, left_inside, r) in g {
+            ring_records(fi, left_inside, r, u, cell, &mut *emit);
+        }
+    };
+    let counts: Vec<Vec<usize>> = group_rings
         .par_iter()
-        .zip(split_slices(&mut recs, &lens))
-        .for_each(|(&(fi, left_inside, r), out)| {
-            let tag = (fi + 1) << 1;
-            let mut k = 0;
-            let mut push = |rec: Rec| {
-                out[k] = rec;
-                k += 1;
-            };
-            for (a, b) in ring_edges(r) {
-                let (st, n) = steps(a, b);
-                for t in 0..n {
-                    let (px, py) = (a[0] + t * st[0], a[1] + t * st[1]);
-                    let (qx, qy) = (px + st[0], py + st[1]);
-                    let (cx, cy) = (px.min(qx), py.min(qy));
-                    if st[1] == 0 {
-                        // Horizontal: left of an eastward step is the cell above.
-                        let above_inside = left_inside == (st[0] > 0);
-                        if py < u {
-                            push((cell(cx, py), S as u8, tag | above_inside as u32));
-                        }
-                        if py > 0 {
-                            push((cell(cx, py - 1), N as u8, tag | !above_inside as u32));
-                        }
-                    } else if st[0] == 0 {
-                        // Vertical: left of a northward step is the cell to the west.
-                        let west_inside = left_inside == (st[1] > 0);
-                        if px < u {
-                            push((cell(px, cy), W as u8, tag | !west_inside as u32));
-                        }
-                        if px > 0 {
-                            push((cell(px - 1, cy), E as u8, tag | west_inside as u32));
-                        }
-                    } else {
-                        // Diagonal: the triangle above it is on the left of an eastward step.
-                        let slash = st[0] == st[1];
-                        let upper_inside = left_inside == (st[0] > 0);
-                        let v = ((fi + 1) << 2) | (slash as u32) << 1 | upper_inside as u32;
-                        push((cell(cx, cy), 4, v));
-                    }
-                }
-            }
-            debug_assert_eq!(k, out.len());
+        .map(|g| {
+            let mut c = vec![0; nb];
+            each(g, &mut |r| c[bucket(r.0)] += 1);
+            c
+        })
+        .collect();
+    // Bucket by bucket, each group's slice.
+    let mut recs: Vec<Rec> = vec![(Key::ROOT, 0, 0); total];
+    let slice_lens: Vec<usize> = (0..nb)
+        .flat_map(|b| counts.iter().map(move |c| c[b]))
+        .collect();
+    let mut outs: Vec<Vec<&mut [Rec]>> = counts.iter().map(|_| Vec::with_capacity(nb)).collect();
+    for (i, s) in split_slices(&mut recs, &slice_lens).into_iter().enumerate() {
+        outs[i % counts.len()].push(s);
+    }
+    group_rings.par_iter().zip(outs).for_each(|(g, mut out)| {
+        let mut at = vec![0; nb];
+        each(g, &mut |r| {
+            let b = bucket(r.0);
+            out[b][at[b]] = r;
+            at[b] += 1;
         });
-    // Sort by (cell, field) packed in one integer: the level bits of unit-cell keys are all
-    // D, so the field takes their place.
-    recs.par_sort_unstable_by_key(|r| (r.0.raw() & !31) | r.1 as u64);
+    });
+    let bucket_lens: Vec<usize> = (0..nb).map(|b| counts.iter().map(|c| c[b]).sum()).collect();
+    split_slices(&mut recs, &bucket_lens)
+        .into_par_iter()
+        .for_each(|b| b.sort_unstable_by_key(sort_key));
     cells.clear();
     for &(k, field, v) in recs.iter() {
         if cells.last().map(|c| c.key) != Some(k) {
