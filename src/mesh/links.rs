@@ -52,11 +52,20 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                 // The ancestors shared with the previous leaf keep their links.
                 for (d, link) in [(Dir::E, &mut es[j]), (Dir::N, &mut ns[j])] {
                     if let Some(nb) = k.neighbour(d) {
+                        let cell = nb.first_cell();
                         // East of a west child is its sibling, where the next leaf starts.
+                        // North of a south child is its sibling two places on when the
+                        // sibling between is a leaf too (the common case): tried first.
+                        let holds = |t: usize| {
+                            leaves.get(t).is_some_and(|&l| l <= cell)
+                                && leaves.get(t + 1).is_none_or(|&l| l > cell)
+                        };
                         *link = if d == Dir::E && k.child_index() & 1 == 0 {
                             i as u32 + 1
+                        } else if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
+                            i as u32 + 2
                         } else {
-                            gallop(leaves, i, nb.first_cell()) as u32
+                            gallop(leaves, i, cell) as u32
                         };
                     }
                 }
