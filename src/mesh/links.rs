@@ -31,7 +31,7 @@ pub(super) struct Links {
 pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     let n = leaves.len();
     let Links { east, north, flags } = into;
-    // Every slot is written by the walk; the flags are ORed into.
+    // A link stays NONE where the walk finds no neighbour (the border of Q); flags are ORed.
     reset(east, n, NONE);
     reset(north, n, NONE);
     reset(flags, n, 0);

@@ -20,7 +20,7 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
-use crate::slices::split_slices;
+use crate::slices::{reset, split_slices};
 use crate::tree::{gallop, LinearTree};
 
 /// Which neighbours the 2:1 condition covers.
@@ -330,8 +330,7 @@ fn leaves_from_sets(sets: &[Vec<Key>], out: &mut Vec<Key>) {
         }
     }
     let counts: Vec<usize> = tasks.par_iter().map(|&t| count_leaves(sets, t)).collect();
-    out.clear();
-    out.resize(counts.iter().sum(), Key::ROOT);
+    reset(out, counts.iter().sum(), Key::ROOT);
     tasks
         .par_iter()
         .zip(split_slices(out, &counts))

@@ -205,8 +205,7 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
             n
         })
         .collect();
-    let mut blocks = Vec::new();
-    blocks.resize(lens.iter().sum(), Key::ROOT);
+    let mut blocks = vec![Key::ROOT; lens.iter().sum()];
     edges
         .par_iter()
         .zip(split_slices(&mut blocks, &lens))
@@ -320,12 +319,10 @@ impl LinearTree {
     pub fn from_layout(layout: &Layout) -> LinearTree {
         let d = layout.size_log2();
         let blocks = all_blocks(layout);
-        let mut buf = Vec::new();
         if blocks.is_empty() {
-            buf.push(Key::ROOT);
-            return LinearTree::from_sorted_unchecked(d, buf);
+            return LinearTree::from_sorted_unchecked(d, vec![Key::ROOT]);
         }
-        // Each chunk of blocks counts its leaves, then writes them into its slice of `buf`.
+        // Each chunk of blocks counts its leaves, then writes them into its slice of the leaves.
         const CHUNK: usize = 1 << 12;
         let chunk_leaves = |ci: usize, ch: &[Key], emit: &mut dyn FnMut(Key)| {
             let mut prev = (ci > 0).then(|| blocks[ci * CHUNK - 1].last_cell());
@@ -347,11 +344,11 @@ impl LinearTree {
                 n
             })
             .collect();
-        buf.resize(lens.iter().sum(), Key::ROOT);
+        let mut leaves = vec![Key::ROOT; lens.iter().sum()];
         blocks
             .par_chunks(CHUNK)
             .enumerate()
-            .zip(split_slices(&mut buf, &lens))
+            .zip(split_slices(&mut leaves, &lens))
             .for_each(|((ci, ch), out)| {
                 let mut k = 0;
                 chunk_leaves(ci, ch, &mut |key| {
@@ -359,7 +356,7 @@ impl LinearTree {
                     k += 1;
                 });
             });
-        LinearTree::from_sorted_unchecked(d, buf)
+        LinearTree::from_sorted_unchecked(d, leaves)
     }
 }
 
