@@ -61,24 +61,34 @@ impl Ctx<'_> {
     }
 
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
-    /// pieces' sides of every leaf and of the leaves across its E and N sides; and in `used`,
-    /// per leaf, which of the vertices it owns lie in the domain (bits of `fill::own`).
-    pub(super) fn domain_leaves(&self, dsides: &[u8], out: &mut Vec<u16>, used: &mut Vec<u8>) {
+    /// pieces' sides of every leaf and of the leaves across its E and N sides; in `used`, per
+    /// leaf, which of the vertices it owns lie in the domain (bits of `fill::own`); and per
+    /// chunk, the count of its triangles and edges ([`Ctx::count_mesh`]; vertices not yet).
+    pub(super) fn domain_leaves(
+        &self,
+        dsides: &[u8],
+        out: &mut Vec<u16>,
+        used: &mut Vec<u8>,
+    ) -> Vec<[u32; 4]> {
         let n = self.leaves.len();
         reset(out, n, 0);
         reset(used, n, 0);
         // A leaf's vertices are owned by itself or by later leaves (those holding a cell north
         // or east of its SW cell); marks beyond the chunk wait for the end.
-        let later: Vec<Vec<(u32, u8)>> = out
+        let (later, totals): (Vec<Vec<(u32, u8)>>, Vec<[u32; 4]>) = out
             .par_chunks_mut(CHUNK)
             .zip(used.par_chunks_mut(CHUNK))
             .enumerate()
             .map(|(ci, (part, used))| {
                 let first = ci * CHUNK;
                 let mut later = Vec::new();
+                let mut c = self.cell_cursor(first);
+                let mut t = [0u32; 4];
                 for (j, o) in part.iter_mut().enumerate() {
                     let i = first + j;
                     let (dom, full) = self.leaf_domain_at(i, dsides);
+                    let cell = self.cell(i, &mut c);
+                    self.count_mesh(i, cell, Some(&dom), &mut t);
                     if dom.sides == 15 && full {
                         // Its vertices are all inside, and the neighbours mark their own;
                         // any leaf its vertices' owners still need marks it (see `mark_used`).
@@ -97,12 +107,13 @@ impl Ctx<'_> {
                     }
                     *o = dom.pack();
                 }
-                later
+                (later, t)
             })
-            .collect();
+            .unzip();
         for (o, bit) in later.into_iter().flatten() {
             used[o as usize] |= bit;
         }
+        totals
     }
 
     /// What the domain does at leaf `i`, from the pieces' sides of it and of the leaves across

@@ -13,7 +13,8 @@ use crate::key::MAX_LEVEL;
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::{
-    emit_leaf, input_sides, offsets, Ctx, LeafVertices, Mesh, Sink, BORDER, CHUNK, FINER,
+    emit_leaf, input_sides, offsets, Ctx, LeafDomain, LeafVertices, Mesh, Sink, BORDER, CHUNK,
+    FINER,
 };
 use crate::slices::{reset, split_slices};
 
@@ -156,14 +157,14 @@ impl Ctx<'_> {
         }
     }
 
-    /// (triangles, boundary edges) of leaf `i`.
+    /// (triangles, boundary edges) of leaf `i`, with what the domain does there if there is one.
     #[inline]
-    fn counts(&self, i: usize, cell: Option<&CellInfo>) -> (u32, u32) {
+    fn counts(&self, i: usize, cell: Option<&CellInfo>, dom: Option<&LeafDomain>) -> (u32, u32) {
         let f = self.flags[i];
         let copper_edges =
             cell.map_or(0, |c| input_sides(c, f).count_ones() + (c.diag != 0) as u32);
-        if self.domain.is_some() {
-            return self.domain_counts(i, cell, copper_edges);
+        if let Some(d) = dom {
+            return self.domain_counts(i, cell, d, copper_edges);
         }
         let tris = if self.steiner(i) {
             4 + (f & 15).count_ones()
@@ -175,9 +176,14 @@ impl Ctx<'_> {
 
     /// (triangles, boundary edges) of leaf `i` inside the domain, as the emitter writes them.
     #[inline]
-    fn domain_counts(&self, i: usize, cell: Option<&CellInfo>, copper_edges: u32) -> (u32, u32) {
+    fn domain_counts(
+        &self,
+        i: usize,
+        cell: Option<&CellInfo>,
+        d: &LeafDomain,
+        copper_edges: u32,
+    ) -> (u32, u32) {
         let f = self.flags[i];
-        let d = self.leaf_domain(i);
         let inside = |side: usize| (d.sides >> side & 1) as u32;
         let cut = d.cut.is_some() || cell.is_some_and(|c| c.diag != 0);
         let tris = if cut {
@@ -203,30 +209,9 @@ impl Ctx<'_> {
         (tris, edges)
     }
 
-    /// The count pass. Errors if the tree is not an edge-balanced refinement of the layout's.
-    pub(super) fn plan(&self, mut vbase: Vec<u32>) -> Result<Plan, Error> {
-        reset(&mut vbase, self.leaves.len(), 0);
-        let totals: Vec<[u32; 4]> = vbase
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map(|(ci, vb)| {
-                let first = ci * CHUNK;
-                let mut c = self.cell_cursor(first);
-                let mut t = [0u32; 4];
-                for (j, slot) in vb.iter_mut().enumerate() {
-                    let i = first + j;
-                    let cell = self.cell(i, &mut c);
-                    self.count_leaf(i, cell, slot, &mut t);
-                }
-                t
-            })
-            .collect();
-        self.plan_from(vbase, totals)
-    }
-
     /// Counts leaf `i` (with its features' boundary record) into its chunk's totals `t`, its
     /// first vertex (within the chunk) into `slot`; `t` becomes all `u32::MAX` if the tree is
-    /// not an edge-balanced refinement of the layout's.
+    /// not an edge-balanced refinement of the layout's. (Without a domain.)
     #[inline]
     pub(super) fn count_leaf(
         &self,
@@ -235,20 +220,55 @@ impl Ctx<'_> {
         slot: &mut u32,
         t: &mut [u32; 4],
     ) {
+        if self.count_mesh(i, cell, None, t) {
+            *slot = t[0];
+            t[0] += self.owned_count(i);
+        }
+    }
+
+    /// Counts leaf `i`'s triangles, boundary edges and whether it has triangles into `t[1..]`;
+    /// false, and `t` all `u32::MAX`, if the tree is not an edge-balanced refinement of the
+    /// layout's.
+    #[inline]
+    pub(super) fn count_mesh(
+        &self,
+        i: usize,
+        cell: Option<&CellInfo>,
+        dom: Option<&LeafDomain>,
+        t: &mut [u32; 4],
+    ) -> bool {
         if cell.is_some_and(|c| c.diag != 0) && self.steiner(i) || !self.side_balanced(i) {
             // Neither happens for a balanced tree of the layout: a cut cell is a unit square,
             // and a finer side has exactly two leaves.
             *t = [u32::MAX; 4];
         }
         if t[0] == u32::MAX {
-            return;
+            return false;
         }
-        *slot = t[0];
-        t[0] += self.owned_count(i);
-        let (tr, b) = self.counts(i, cell);
+        let (tr, b) = self.counts(i, cell, dom);
         t[1] += tr;
         t[2] += b;
         t[3] += (tr > 0) as u32;
+        true
+    }
+
+    /// With a domain, once every leaf's kept vertices are marked: each leaf's first vertex
+    /// within its chunk into `vbase`, and each chunk's vertex count into `totals[..][0]`.
+    pub(super) fn number_vertices(&self, vbase: &mut Vec<u32>, totals: &mut [[u32; 4]]) {
+        reset(vbase, self.leaves.len(), 0);
+        vbase
+            .par_chunks_mut(CHUNK)
+            .zip(totals.par_iter_mut())
+            .enumerate()
+            .for_each(|(ci, (vb, t))| {
+                if t[0] == u32::MAX {
+                    return;
+                }
+                for (j, slot) in vb.iter_mut().enumerate() {
+                    *slot = t[0];
+                    t[0] += self.owned_count(ci * CHUNK + j);
+                }
+            });
     }
 
     /// The plan from the per-leaf vertex bases within their chunks and the chunks' totals.

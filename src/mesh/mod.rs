@@ -282,10 +282,12 @@ impl Mesh {
                     std::mem::take(&mut ctx.dleaf),
                     std::mem::take(&mut ctx.vused),
                 );
-                ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused);
+                // The triangles and edges are counted in the same walk.
+                let mut totals = ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused);
                 (ctx.dleaf, ctx.vused) = (dleaf, vused);
                 lap(&mut times.domain);
-                let plan = ctx.plan(vbase)?;
+                ctx.number_vertices(&mut vbase, &mut totals);
+                let plan = ctx.plan_from(vbase, totals)?;
                 lap(&mut times.counts);
                 ctx.fill(layout, &plan, &scratch.labels2, out);
                 plan
@@ -332,10 +334,11 @@ pub struct MeshTimes {
     /// Region labels along Morton order (and the domain's, in the same walk); without a
     /// domain, the per-leaf counts too (they need nothing the labels walk does not have).
     pub labels: f64,
-    /// With a domain: which pieces of each leaf and which vertices are inside it (its labels
-    /// are in `labels`, walked with the features').
+    /// With a domain: which pieces of each leaf and which vertices are inside it, and the
+    /// per-leaf counts of triangles and edges, in one walk (its labels are in `labels`, walked
+    /// with the features').
     pub domain: f64,
-    /// The prefix sums of the counts, and with a domain the per-leaf counts themselves.
+    /// The prefix sums of the counts (and with a domain the numbering of the kept vertices).
     pub counts: f64,
     /// Writing vertices, triangles, regions and boundary edges.
     pub fill: f64,
