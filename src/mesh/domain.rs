@@ -18,6 +18,9 @@ use crate::mesh::fill::OWNED;
 use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
 use crate::slices::reset;
 
+/// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
+type Marks = Vec<(u32, u8)>;
+
 /// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;
 /// ... along its SW–NE diagonal.
@@ -75,7 +78,7 @@ impl Ctx<'_> {
         reset(used, n, 0);
         // A leaf's vertices are owned by itself or by later leaves (those holding a cell north
         // or east of its SW cell); marks beyond the chunk wait for the end.
-        let (later, totals): (Vec<Vec<(u32, u8)>>, Vec<[u32; 4]>) = out
+        let (later, totals): (Vec<Marks>, Vec<[u32; 4]>) = out
             .par_chunks_mut(CHUNK)
             .zip(used.par_chunks_mut(CHUNK))
             .enumerate()
