@@ -1,5 +1,5 @@
 //! The mesh domain in the mesh pass (SPEC, "The mesh domain"): which pieces of each leaf lie
-//! inside it, what each leaf keeps, and the vertices left over.
+//! inside it, what each leaf keeps, and which vertices are kept.
 //!
 //! The domain's boundary is recorded cell by cell like the features' (`boundary.rs`), and its
 //! labels (1 inside, 0 outside) run along Morton order like theirs (`labels.rs`). Its boundary
@@ -8,8 +8,8 @@
 //! their cell, not only to an equal one. Leaves outside the domain are dropped at the count:
 //! they write no triangle and no edge. A vertex is kept if it lies in the closed domain, that
 //! is if a piece of a leaf touching it is inside: each such leaf marks the vertices it touches
-//! in their owners' masks before the count, so the vertices are numbered once, without gaps,
-//! in the order they would have without a domain.
+//! in their owners' masks before they are numbered, so they are numbered once, without gaps, in
+//! the order they would have without a domain. The same walk counts the triangles and edges.
 
 use rayon::prelude::*;
 

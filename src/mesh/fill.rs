@@ -1,10 +1,12 @@
 //! The count and fill passes. **count**: each leaf's triangles, boundary edges and *owned*
 //! vertices. A vertex is owned by the leaf that holds the unit cell to its north-east (clamped at
 //! the border of Q), so a leaf owns its SW corner, the midpoints of its finer S and W sides, its
-//! centre, and on the E / N border of Q its corners there; prefix sums give every leaf its slice
-//! of each output buffer. **fill**: each leaf writes its vertices, triangles (counter-clockwise),
-//! regions and boundary edges into its slices. Indices of vertices owned by a neighbour come
-//! from that neighbour's slice base and a fixed order within it (no searching).
+//! centre, and on the E / N border of Q its corners there (a bit each, [`own`]; with a mesh
+//! domain only those inside); prefix sums give every leaf its slice of each output buffer. The
+//! per-leaf counts run inside another walk (the labels', or the domain's). **fill**: each leaf
+//! writes its vertices, triangles (counter-clockwise), regions and boundary edges into its
+//! slices. Indices of vertices owned by a neighbour come from that neighbour's slice base and the
+//! vertex's rank among the neighbour's (no searching).
 
 use rayon::prelude::*;
 
