@@ -3,7 +3,7 @@
 //! Quadtree mesh generation for board layouts (de Berg et al., *Computational Geometry*,
 //! ch. 14) on a **linear Morton-code quadtree**: the leaves are a sorted array of 64-bit keys,
 //! neighbours come from key arithmetic plus binary search, and 2:1 balance is a parallel ripple
-//! over the key array. The textbook pointer quadtree ([`pointer`]) stands beside it as the test
+//! over the key array. The textbook pointer quadtree ([`pointer`](mod@pointer)) stands beside it as the test
 //! oracle and the benchmark baseline.
 //!
 //! The whole pipeline, from a GeoJSON layout to a Gmsh file:
