@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use crate::key::{Key, MAX_LEVEL};
 use crate::layout::geom::{ring_edges, steps, Layout, Point};
-use crate::slices::split_slices;
+use crate::slices::{reset, split_slices};
 
 /// Sides of a cell, in counter-clockwise order from the bottom.
 pub(crate) const S: usize = 0;
@@ -164,7 +164,8 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         })
         .collect();
     // Bucket by bucket, each group's slice.
-    let mut recs: Vec<Rec> = vec![(Key::ROOT, 0, 0); total];
+    let mut recs: Vec<Rec> = Vec::new();
+    reset(&mut recs, total, (Key::ROOT, 0, 0));
     let slice_lens: Vec<usize> = (0..nb)
         .flat_map(|b| counts.iter().map(move |c| c[b]))
         .collect();

@@ -516,7 +516,7 @@ impl Ctx<'_> {
 
 /// `v` as `n` default values: zeroed pages fresh from the allocator if its allocation is too
 /// small (so no page is touched twice), else the allocation it has.
-fn sized<T: Copy + Default>(v: &mut Vec<T>, n: usize) {
+fn sized<T: Copy + Default + Send + Sync>(v: &mut Vec<T>, n: usize) {
     if v.capacity() < n {
         *v = vec![T::default(); n];
     } else {

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{fill_gap, fill_gap_with, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
-use crate::slices::split_slices;
+use crate::slices::{reset, split_slices};
 use crate::tree::{point_cell, LinearTree};
 
 /// The book's point quadtree: split while a square holds more than one point.
@@ -205,7 +205,8 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
             n
         })
         .collect();
-    let mut blocks = vec![Key::ROOT; lens.iter().sum()];
+    let mut blocks = Vec::new();
+    reset(&mut blocks, lens.iter().sum(), Key::ROOT);
     edges
         .par_iter()
         .zip(split_slices(&mut blocks, &lens))
@@ -344,7 +345,8 @@ impl LinearTree {
                 n
             })
             .collect();
-        let mut leaves = vec![Key::ROOT; lens.iter().sum()];
+        let mut leaves = Vec::new();
+        reset(&mut leaves, lens.iter().sum(), Key::ROOT);
         blocks
             .par_chunks(CHUNK)
             .enumerate()
