@@ -185,20 +185,34 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     split_slices(&mut recs, &bucket_lens)
         .into_par_iter()
         .for_each(|b| b.sort_unstable_by_key(sort_key));
-    cells.clear();
-    for &(k, field, v) in recs.iter() {
-        if cells.last().map(|c| c.key) != Some(k) {
-            cells.push(CellInfo {
-                key: k,
-                ..CellInfo::default()
-            });
-        }
-        let c = cells.last_mut().expect("just pushed");
-        match field {
-            4 => c.diag = v,
-            f => c.sides[f as usize] = v,
-        }
+    // Merged into one cell each, bucket by bucket (a cell's records share its bucket): each
+    // bucket counts its cells, then writes them into its slice of `cells`.
+    let mut pieces: Vec<&[Rec]> = Vec::with_capacity(nb);
+    let mut rest: &[Rec] = &recs;
+    for &l in &bucket_lens {
+        let (a, b) = rest.split_at(l);
+        pieces.push(a);
+        rest = b;
     }
+    let lens: Vec<usize> = pieces
+        .par_iter()
+        .map(|p| p.chunk_by(|a, b| a.0 == b.0).count())
+        .collect();
+    reset(cells, lens.iter().sum(), CellInfo::default());
+    pieces
+        .par_iter()
+        .zip(split_slices(cells, &lens))
+        .for_each(|(piece, out)| {
+            for (c, run) in out.iter_mut().zip(piece.chunk_by(|a, b| a.0 == b.0)) {
+                c.key = run[0].0;
+                for &(_, field, v) in run {
+                    match field {
+                        4 => c.diag = v,
+                        f => c.sides[f as usize] = v,
+                    }
+                }
+            }
+        });
 }
 
 #[cfg(test)]
