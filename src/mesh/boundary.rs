@@ -120,8 +120,9 @@ fn sort_key(r: &Rec) -> u64 {
 /// The records are sorted by a radix step fused into their generation: groups of rings count
 /// their records per bucket of the cells' top Morton bits, then write each record straight
 /// into its group's slice of its bucket; each bucket (a few thousand records) is then sorted on
-/// its own, in cache. Every record's place is fixed by the counts, so the result does not
-/// depend on the threads (and (cell, field) is unique: the features' boundaries are disjoint).
+/// its own, in cache. The sort is total (the value breaks ties, which only an invalid layout
+/// could have: the features' boundaries are disjoint), so the result does not depend on how
+/// the rings were grouped, that is on the threads.
 pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let d = layout.size_log2();
     let u = layout.size() as i64;
@@ -184,7 +185,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let bucket_lens: Vec<usize> = (0..nb).map(|b| counts.iter().map(|c| c[b]).sum()).collect();
     split_slices(&mut recs, &bucket_lens)
         .into_par_iter()
-        .for_each(|b| b.sort_unstable_by_key(sort_key));
+        .for_each(|b| b.sort_unstable_by_key(|r| (sort_key(r), r.2)));
     // Merged into one cell each, bucket by bucket (a cell's records share its bucket): each
     // bucket counts its cells, then writes them into its slice of `cells`.
     let mut pieces: Vec<&[Rec]> = Vec::with_capacity(nb);
