@@ -58,12 +58,21 @@ fn a_batch_into_one_mesh_reuses_the_buffers() {
     let again = allocated_by(|| mesher.mesh_into(&layout, &mut mesh).unwrap());
     assert_eq!(mesh, fresh);
     assert_eq!(mesh, mesher.mesh(&layout).unwrap());
-    // The output, the balanced leaves and the mesh pass's buffers are reused; what is left is
-    // made afresh on purpose (the unbalanced tree, the build's blocks, the balance's sets, the
-    // unsorted records: kept, they would raise the peak memory), about a fifth.
-    assert!(first > 16 << 20, "{first} bytes");
+    // The output, the balanced leaves and the mesh pass's buffers are reused; the rest is made
+    // afresh on purpose (the unbalanced tree, the build's blocks, the balance's sets, the
+    // unsorted records: kept, they would raise the peak memory). So the second call saves at
+    // least the output and something more (the working buffers): with either made afresh, the
+    // saving would be at most the output.
+    let output = 8 * mesh.vertices.capacity()
+        + 4 * (mesh.triangles.capacity()
+            + mesh.regions.capacity()
+            + mesh.boundary_edges.capacity()
+            + mesh.boundary_tags.capacity()
+            + mesh.leaf_offsets.capacity());
+    assert!(output > 8 << 20, "{output} bytes of output");
+    let saved = first.saturating_sub(again);
     assert!(
-        again * 4 < first,
-        "first call {first} bytes, second {again}"
+        saved > output + output / 4,
+        "first call {first} bytes, second {again}, output {output}"
     );
 }
