@@ -18,6 +18,37 @@ pub(crate) fn reset<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
     }
 }
 
+/// What `each` hands out for every item, item after item, into `out` (in the allocation it
+/// has where that is large enough): each item counts its elements, then writes them into its
+/// own slice (both in parallel, so the order does not depend on the threads). `blank` only
+/// initialises the buffer.
+pub(crate) fn gather<I: Sync, T: Copy + Send + Sync>(
+    out: &mut Vec<T>,
+    items: &[I],
+    blank: T,
+    each: impl Fn(&I, &mut dyn FnMut(T)) + Sync,
+) {
+    let lens: Vec<usize> = items
+        .par_iter()
+        .map(|item| {
+            let mut n = 0;
+            each(item, &mut |_| n += 1);
+            n
+        })
+        .collect();
+    reset(out, lens.iter().sum(), blank);
+    items
+        .par_iter()
+        .zip(split_slices(out, &lens))
+        .for_each(|(item, slice)| {
+            let mut k = 0;
+            each(item, &mut |t| {
+                slice[k] = t;
+                k += 1;
+            });
+        });
+}
+
 /// Splits `buf` into consecutive mutable slices of the given lengths.
 pub(crate) fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(lens.len());

@@ -94,44 +94,7 @@ pub struct Phases {
     pub write: Option<f64>,
     /// The linear engine's mesh phase, pass by pass.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub mesh_passes: Option<MeshPasses>,
-}
-
-/// Seconds per pass of the linear mesh phase (`Mesh::from_tree_timed`).
-#[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct MeshPasses {
-    pub records: f64,
-    pub links: f64,
-    pub labels: f64,
-    pub domain: f64,
-    pub counts: f64,
-    pub fill: f64,
-}
-
-impl From<MeshTimes> for MeshPasses {
-    fn from(t: MeshTimes) -> MeshPasses {
-        MeshPasses {
-            records: t.records,
-            links: t.links,
-            labels: t.labels,
-            domain: t.domain,
-            counts: t.counts,
-            fill: t.fill,
-        }
-    }
-}
-
-impl MeshPasses {
-    fn named(&self) -> [(&'static str, f64); 6] {
-        [
-            ("records", self.records),
-            ("links", self.links),
-            ("labels", self.labels),
-            ("domain", self.domain),
-            ("counts", self.counts),
-            ("fill", self.fill),
-        ]
-    }
+    pub mesh_passes: Option<MeshTimes>,
 }
 
 impl Phases {
@@ -156,11 +119,11 @@ impl Phases {
             .iter()
             .any(|p| p.write.is_some())
             .then(|| med(&|p| p.write.unwrap_or(0.0)));
-        let pass = |f: fn(&MeshPasses) -> f64| med(&|p| p.mesh_passes.as_ref().map_or(0.0, f));
+        let pass = |f: fn(&MeshTimes) -> f64| med(&|p| p.mesh_passes.as_ref().map_or(0.0, f));
         let mesh_passes = runs
             .iter()
             .any(|p| p.mesh_passes.is_some())
-            .then(|| MeshPasses {
+            .then(|| MeshTimes {
                 records: pass(|m| m.records),
                 links: pass(|m| m.links),
                 labels: pass(|m| m.labels),
@@ -440,7 +403,7 @@ impl Job {
                     mesh = Mesh::from_tree_timed(layout, &tree)
                 });
                 let (mesh, times) = mesh.map_err(Failure::Internal)?;
-                p.mesh_passes = Some(times.into());
+                p.mesh_passes = Some(times);
                 (unbalanced, tree.len(), mesh)
             }
             Engine::Pointer => {
@@ -543,7 +506,7 @@ impl BenchReport {
         ] {
             out += &format!("  {name:9} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
             if let Some(m) = s.mesh_passes.filter(|_| name == "mesh") {
-                for (pass, v) in m.named() {
+                for (pass, v) in m.passes() {
                     out += &format!("    {pass:7} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
                 }
             }

@@ -183,28 +183,22 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         });
     });
     let bucket_lens: Vec<usize> = (0..nb).map(|b| counts.iter().map(|c| c[b]).sum()).collect();
-    split_slices(&mut recs, &bucket_lens)
-        .into_par_iter()
+    let mut buckets = split_slices(&mut recs, &bucket_lens);
+    buckets
+        .par_iter_mut()
         .for_each(|b| b.sort_unstable_by_key(|r| (sort_key(r), r.2)));
     // Merged into one cell each, bucket by bucket (a cell's records share its bucket): each
-    // bucket counts its cells, then writes them into its slice of `cells`.
-    let mut pieces: Vec<&[Rec]> = Vec::with_capacity(nb);
-    let mut rest: &[Rec] = &recs;
-    for &l in &bucket_lens {
-        let (a, b) = rest.split_at(l);
-        pieces.push(a);
-        rest = b;
-    }
-    let lens: Vec<usize> = pieces
+    // bucket counts its cells (cheaply, by runs), then writes them into its slice of `cells`.
+    let lens: Vec<usize> = buckets
         .par_iter()
-        .map(|p| p.chunk_by(|a, b| a.0 == b.0).count())
+        .map(|b| b.chunk_by(|x, y| x.0 == y.0).count())
         .collect();
     reset(cells, lens.iter().sum(), CellInfo::default());
-    pieces
+    buckets
         .par_iter()
         .zip(split_slices(cells, &lens))
-        .for_each(|(piece, out)| {
-            for (c, run) in out.iter_mut().zip(piece.chunk_by(|a, b| a.0 == b.0)) {
+        .for_each(|(bucket, out)| {
+            for (c, run) in out.iter_mut().zip(bucket.chunk_by(|x, y| x.0 == y.0)) {
                 c.key = run[0].0;
                 for &(_, field, v) in run {
                     match field {

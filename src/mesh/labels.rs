@@ -25,7 +25,7 @@ impl Ctx<'_> {
     /// are then 1 inside the domain and 0 outside: one walk labels both, sharing the pushers.
     ///
     /// With `COUNT` (no domain), the walk also does the count pass ([`Ctx::count_leaf`]) into
-    /// `vbase` and returns the chunks' totals (else `vbase` is only sized, and none returned).
+    /// `vbase` and returns the chunks' totals (else `vbase` is untouched, and none returned).
     pub(super) fn labels<const N: usize, const COUNT: bool>(
         &self,
         recs: [Records<'_>; N],
@@ -35,10 +35,16 @@ impl Ctx<'_> {
         const PLACEHOLDER: u32 = 1 << 31;
         let n = self.leaves.len();
         reset(lab, n, [0u32; N]);
-        reset(vbase, n, 0);
+        // Per chunk, its slice of the vertex bases (empty slices when not counting).
+        let vbs: Vec<&mut [u32]> = if COUNT {
+            reset(vbase, n, 0);
+            vbase.chunks_mut(CHUNK).collect()
+        } else {
+            (0..n.div_ceil(CHUNK)).map(|_| Default::default()).collect()
+        };
         let (tables, totals): (Vec<Pushers>, Vec<[u32; 4]>) = lab
             .par_chunks_mut(CHUNK)
-            .zip(vbase.par_chunks_mut(CHUNK))
+            .zip(vbs)
             .enumerate()
             .map(|(ci, (labs, vb))| {
                 let first = ci * CHUNK;

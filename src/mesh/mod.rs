@@ -324,8 +324,8 @@ pub(crate) struct MeshScratch {
     vused: Vec<u8>,
 }
 
-/// Seconds each pass of [`Mesh::from_tree_timed`] took.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// Seconds each pass of [`Mesh::from_tree_timed`] took (serialized as an object of them).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct MeshTimes {
     /// Boundary records of the features (and of the domain), sorted by cell.
     pub records: f64,
@@ -345,6 +345,18 @@ pub struct MeshTimes {
 }
 
 impl MeshTimes {
+    /// Each pass with its name, in the order they run.
+    pub fn passes(&self) -> [(&'static str, f64); 6] {
+        [
+            ("records", self.records),
+            ("links", self.links),
+            ("labels", self.labels),
+            ("domain", self.domain),
+            ("counts", self.counts),
+            ("fill", self.fill),
+        ]
+    }
+
     /// The whole mesh pass.
     pub fn total(&self) -> f64 {
         self.records + self.links + self.labels + self.domain + self.counts + self.fill

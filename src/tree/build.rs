@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{fill_gap, fill_gap_with, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
-use crate::slices::{reset, split_slices};
+use crate::slices::gather;
 use crate::tree::{point_cell, LinearTree};
 
 /// The book's point quadtree: split while a square holds more than one point.
@@ -195,29 +195,11 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
             }
         }
     };
-    // Each edge counts its blocks, then writes them into its slice of `blocks`.
     let edges: Vec<(Point, Point)> = layout.edges().map(|e| (e.a, e.b)).collect();
-    let lens: Vec<usize> = edges
-        .par_iter()
-        .map(|&(a, b)| {
-            let mut n = 0;
-            edge_blocks(a, b, &mut |_| n += 1);
-            n
-        })
-        .collect();
     let mut blocks = Vec::new();
-    reset(&mut blocks, lens.iter().sum(), Key::ROOT);
-    edges
-        .par_iter()
-        .zip(split_slices(&mut blocks, &lens))
-        .with_min_len(64)
-        .for_each(|(&(a, b), out)| {
-            let mut k = 0;
-            edge_blocks(a, b, &mut |key| {
-                out[k] = key;
-                k += 1;
-            });
-        });
+    gather(&mut blocks, &edges, Key::ROOT, |&(a, b), emit| {
+        edge_blocks(a, b, emit)
+    });
     blocks.par_sort_unstable();
     blocks.dedup();
     blocks
@@ -323,7 +305,7 @@ impl LinearTree {
         if blocks.is_empty() {
             return LinearTree::from_sorted_unchecked(d, vec![Key::ROOT]);
         }
-        // Each chunk of blocks counts its leaves, then writes them into its slice of the leaves.
+        // Each chunk of blocks hands out its leaves: the gap before each block, its children.
         const CHUNK: usize = 1 << 12;
         let chunk_leaves = |ci: usize, ch: &[Key], emit: &mut dyn FnMut(Key)| {
             let mut prev = (ci > 0).then(|| blocks[ci * CHUNK - 1].last_cell());
@@ -336,28 +318,11 @@ impl LinearTree {
                 fill_gap_with(prev, None, emit);
             }
         };
-        let lens: Vec<usize> = blocks
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(ci, ch)| {
-                let mut n = 0;
-                chunk_leaves(ci, ch, &mut |_| n += 1);
-                n
-            })
-            .collect();
+        let chunks: Vec<(usize, &[Key])> = blocks.chunks(CHUNK).enumerate().collect();
         let mut leaves = Vec::new();
-        reset(&mut leaves, lens.iter().sum(), Key::ROOT);
-        blocks
-            .par_chunks(CHUNK)
-            .enumerate()
-            .zip(split_slices(&mut leaves, &lens))
-            .for_each(|((ci, ch), out)| {
-                let mut k = 0;
-                chunk_leaves(ci, ch, &mut |key| {
-                    out[k] = key;
-                    k += 1;
-                });
-            });
+        gather(&mut leaves, &chunks, Key::ROOT, |&(ci, ch), emit| {
+            chunk_leaves(ci, ch, emit)
+        });
         LinearTree::from_sorted_unchecked(d, leaves)
     }
 }
