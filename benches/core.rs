@@ -1,5 +1,6 @@
 //! Core engine benchmarks: build, all-leaf side neighbours and 2:1 balance, linear vs pointer,
-//! on generated PCB-like boards of about 1e4, 1e5 and 1e6 leaves (and 1e7 for the linear tree).
+//! on generated PCB-like boards of about 1e4, 1e5 and 1e6 leaves (and 1e7 for the linear tree),
+//! and a radix sort of as many u64 keys as each board's balanced leaves, the yardstick.
 //!
 //! `cargo bench --bench core` runs everything; `cargo bench --bench core -- balance/` one group.
 //! Set `MM_BENCH_MAX=1e6` (or 1e5) to skip the larger boards.
@@ -104,6 +105,35 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| black_box(pointer_side_neighbours(p, &ids)))
             });
         }
+    }
+    g.finish();
+
+    // The yardstick of issue 10: an LSD radix sort of as many random u64 keys as the board has
+    // balanced leaves (one thread), against which the whole pipeline is compared.
+    let mut g = c.benchmark_group("radix-sort");
+    g.sample_size(10).warm_up_time(Duration::from_secs(1));
+    for (n, _, t) in &boards {
+        let len = t.balance(Balance::Edge).len();
+        let mut s = 0x9e37_79b9_7f4a_7c15_u64;
+        let keys: Vec<u64> = (0..len)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                s
+            })
+            .collect();
+        g.throughput(Throughput::Elements(len as u64));
+        g.bench_with_input(BenchmarkId::new("radsort/1t", n), &keys, |b, k| {
+            b.iter_batched(
+                || k.clone(),
+                |mut k| {
+                    radsort::sort(&mut k);
+                    k
+                },
+                criterion::BatchSize::LargeInput,
+            )
+        });
     }
     g.finish();
 }
