@@ -229,6 +229,19 @@ impl Key {
         self.0 >> LEVEL_BITS
     }
 
+    /// The quadrant's place among the 4^level quadrants of its level, in Morton order.
+    #[inline]
+    pub(crate) const fn index_in_level(self) -> u64 {
+        self.morton() >> (2 * (MAX_LEVEL - self.level()))
+    }
+
+    /// The quadrant at place `index` (< 4^level) of `level` in Morton order: the inverse of
+    /// [`Key::index_in_level`].
+    #[inline]
+    pub(crate) const fn from_index_in_level(index: u64, level: u32) -> Key {
+        Key((index << (2 * (MAX_LEVEL - level) + LEVEL_BITS)) | level as u64)
+    }
+
     /// How many finest-level cells the quadrant spans (4^(MAX_LEVEL - level)).
     #[inline]
     const fn subtree_span(self) -> u64 {

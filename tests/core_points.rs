@@ -253,3 +253,30 @@ fn deepest_level_points() {
     let b = t.tree().balance(Balance::Edge);
     assert!(b.is_balanced(Balance::Edge));
 }
+
+#[test]
+fn deep_sparse_levels_balance_as_pointer() {
+    // Clusters of points a few finest cells apart, deep in a large domain: the deep levels
+    // hold far fewer nodes than places (the balance then searches sorted nodes instead of
+    // using a bitmap), the coarse ones are dense. Both must give the pointer tree's leaves.
+    let h = 1.0 / (1u64 << (MAX_LEVEL - 4)) as f64;
+    let mut pts = Vec::new();
+    for (cx, cy) in [(0.3, 0.7), (0.71, 0.2), (0.5, 0.5)] {
+        for i in 0..6 {
+            pts.push([
+                cx + (i as f64 * 2.5 + 0.5) * h,
+                cy + ((i * i) as f64 + 0.5) * h,
+            ]);
+        }
+    }
+    let t = PointTree::new(0, &pts).unwrap();
+    assert!(t.tree().depth() >= 20);
+    let p = PointerTree::from_points(0, &pts).unwrap();
+    for kind in [Balance::Edge, Balance::Corner] {
+        let b = t.tree().balance(kind);
+        let mut pb = p.clone();
+        pb.balance(kind);
+        assert_eq!(b.leaves(), pb.leaves().as_slice());
+        assert!(b.is_balanced(kind));
+    }
+}

@@ -12,15 +12,18 @@
 //! and every node this adds is forced in any balanced refinement, so the result is the coarsest
 //! balanced refinement — the tree the book's BalanceQuadtree produces. For a child p of P, the
 //! neighbours of p that are not its siblings lie in the neighbours of P on p's outer sides, so
-//! each internal node adds at most two keys (three for corner balance). Each level is one
-//! parallel generate, one parallel sort of those keys, and one merge; at the end the leaves are
-//! streamed out in Morton order by a depth-first walk that splits exactly the internal nodes,
-//! in parallel over subtrees.
+//! each internal node adds at most two keys (three for corner balance). Where a level is dense
+//! (its 4^m places take at most two bitmap words per node, as at every level of a board's
+//! tree) its nodes are a bitmap: each neighbour is looked up with one load, added with one
+//! store, and the level's sorted set is read off the bitmap in parallel. On a sparse level
+//! (deep trees with few nodes) the neighbours are looked up by galloping searches in the sorted
+//! set, then sorted and merged in. At the end the leaves are streamed out in Morton order by a
+//! depth-first walk that splits exactly the internal nodes, in parallel over subtrees.
 
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
-use crate::slices::{reset, split_slices};
+use crate::slices::{gather, reset, split_slices};
 use crate::tree::{gallop, LinearTree};
 
 /// Which neighbours the 2:1 condition covers.
@@ -193,41 +196,138 @@ fn leaf_parents_by_level(leaves: &[Key], depth: usize) -> Vec<Vec<Key>> {
         .collect()
 }
 
-/// The neighbours that `ps` (with their direction masks) need and that `existing` lacks,
-/// sorted and without duplicates. `ps` ⊆ `existing`, both sorted.
-fn missing_neighbours(ps: &[Key], masks: &[u8], existing: &[Key]) -> Vec<Key> {
+/// Where a level's nodes are looked up.
+#[derive(Clone, Copy)]
+enum Members<'a> {
+    /// A bit per place of the level in Morton order.
+    Bits(&'a [u64]),
+    /// The sorted nodes.
+    Sorted(&'a [Key]),
+}
+
+/// Words of a level's bitmap per parallel task.
+const TASK: usize = 1 << 12;
+
+/// Marks the places of `keys` (sorted, of one level) in `bits`, in parallel over word ranges.
+fn mark_sorted(bits: &mut [u64], keys: &[Key]) {
+    bits.par_chunks_mut(TASK).enumerate().for_each(|(t, part)| {
+        let (lo, hi) = (
+            (t * TASK * 64) as u64,
+            ((t * TASK + part.len()) * 64) as u64,
+        );
+        let start = keys.partition_point(|k| k.index_in_level() < lo);
+        for k in &keys[start..] {
+            let ix = k.index_in_level();
+            if ix >= hi {
+                break;
+            }
+            part[((ix - lo) >> 6) as usize] |= 1 << (ix & 63);
+        }
+    });
+}
+
+/// The neighbours that `ps` (with their direction masks) need and that `members` lacks, in
+/// the order found (duplicates possible). `ps` ⊆ `members`, sorted.
+fn missing_neighbours(ps: &[Key], masks: &[u8], members: Members<'_>) -> Vec<Key> {
     const CHUNK: usize = 1 << 12;
-    let mut new: Vec<Key> = ps
-        .par_chunks(CHUNK)
+    ps.par_chunks(CHUNK)
         .zip(masks.par_chunks(CHUNK))
         .flat_map_iter(|(ps, masks)| {
             let mut out = Vec::new();
-            // One search cursor per direction: the neighbours of consecutive parents in one
-            // direction are close to each other in Morton order, so each gallop is short.
-            let start = existing.partition_point(|&k| k < ps[0]);
-            let mut hints = [start; 8];
+            // With sorted nodes, one search cursor per direction: the neighbours of
+            // consecutive parents in one direction are close in Morton order, so each gallop
+            // is short.
+            let mut hints = [0; 8];
+            if let Members::Sorted(existing) = members {
+                hints = [existing.partition_point(|&k| k < ps[0]); 8];
+            }
             for (&p, &mask) in ps.iter().zip(masks) {
                 for (bit, &d) in MASK_DIRS.iter().enumerate() {
                     if mask & (1 << bit) == 0 {
                         continue;
                     }
-                    if let Some(n) = p.neighbour(d) {
-                        let found = n >= existing[0] && {
-                            hints[bit] = gallop(existing, hints[bit], n);
-                            existing[hints[bit]] == n
-                        };
-                        if !found {
-                            out.push(n);
+                    let Some(n) = p.neighbour(d) else { continue };
+                    let found = match members {
+                        Members::Bits(b) => {
+                            let ix = n.index_in_level();
+                            b[(ix >> 6) as usize] >> (ix & 63) & 1 != 0
                         }
+                        Members::Sorted(existing) => {
+                            n >= existing[0] && {
+                                hints[bit] = gallop(existing, hints[bit], n);
+                                existing[hints[bit]] == n
+                            }
+                        }
+                    };
+                    if !found {
+                        out.push(n);
                     }
                 }
             }
             out
         })
-        .collect();
+        .collect()
+}
+
+/// Level `level`'s internal nodes, sorted: the parents of its leaf children (`leaves`), the
+/// parents of the next level's internal nodes (`ps`, with the masks of the directions their
+/// children need) and, below the root, the same-size neighbours those parents need. Returns
+/// them with the count of the neighbours added and the peak bytes of transient buffers.
+fn level_set(leaves: Vec<Key>, ps: &[Key], masks: &[u8], level: u32) -> (Vec<Key>, usize, usize) {
+    // A bitmap over the level's 4^level places in Morton order, where it takes at most two
+    // words per node: a lookup is then one load, and the union is a scan.
+    let words = (1u64 << (2 * level)).div_ceil(64);
+    if words <= 2 * (leaves.len() + ps.len()) as u64 + 1024 {
+        let mut bits = Vec::new();
+        reset(&mut bits, words as usize, 0u64);
+        mark_sorted(&mut bits, &leaves);
+        mark_sorted(&mut bits, ps);
+        let transient = 8 * (bits.len() + leaves.len()) + 9 * ps.len();
+        drop(leaves);
+        let new = if level == 0 {
+            Vec::new()
+        } else {
+            missing_neighbours(ps, masks, Members::Bits(&bits))
+        };
+        let mut added = 0;
+        for n in &new {
+            let ix = n.index_in_level();
+            let w = &mut bits[(ix >> 6) as usize];
+            added += (*w >> (ix & 63) & 1 == 0) as usize;
+            *w |= 1 << (ix & 63);
+        }
+        let items: Vec<(usize, &[u64])> = bits.chunks(TASK).enumerate().collect();
+        let mut set = Vec::new();
+        gather(&mut set, &items, Key::ROOT, |&(t, part), emit| {
+            for (i, &w) in part.iter().enumerate() {
+                let mut w = w;
+                while w != 0 {
+                    let ix = ((t * TASK + i) * 64) as u64 + w.trailing_zeros() as u64;
+                    emit(Key::from_index_in_level(ix, level));
+                    w &= w - 1;
+                }
+            }
+        });
+        // The leaves are gone before the neighbours and the set are made.
+        let later = 8 * (bits.len() + new.capacity() + set.len()) + 9 * ps.len();
+        return (set, added, transient.max(later));
+    }
+    let existing = union(&leaves, ps);
+    let mut new = if level == 0 {
+        Vec::new()
+    } else {
+        missing_neighbours(ps, masks, Members::Sorted(&existing))
+    };
     new.par_sort_unstable();
     new.dedup();
-    new
+    let transient = 8 * (leaves.len() + existing.capacity() + 2 * new.capacity()) + 9 * ps.len();
+    let added = new.len();
+    let set = if new.is_empty() {
+        existing
+    } else {
+        union(&existing, &new)
+    };
+    (set, added, transient)
 }
 
 /// The internal-node sets of the balanced tree, `sets[m]` sorted, for levels `0..depth`.
@@ -244,21 +344,10 @@ fn internal_sets(tree: &LinearTree, kind: Balance, stats: &mut BalanceStats) -> 
             leaves
         } else {
             let (ps, masks) = parents_with_masks(&sets[m + 1], kind);
-            let existing = union(&leaves, &ps);
-            let new = if m == 0 {
-                Vec::new()
-            } else {
-                missing_neighbours(&ps, &masks, &existing)
-            };
-            let transient =
-                8 * (held + leaves.len() + existing.capacity() + 2 * new.capacity()) + 9 * ps.len();
-            stats.peak_transient_bytes = stats.peak_transient_bytes.max(transient);
-            stats.peak_candidates = stats.peak_candidates.max(new.len());
-            if new.is_empty() {
-                existing
-            } else {
-                union(&existing, &new)
-            }
+            let (set, added, transient) = level_set(leaves, &ps, &masks, m as u32);
+            stats.peak_transient_bytes = stats.peak_transient_bytes.max(8 * held + transient);
+            stats.peak_candidates = stats.peak_candidates.max(added);
+            set
         };
         held += set.len();
         sets[m] = set;
