@@ -9,14 +9,19 @@
 //! they write no triangle and no edge. A vertex is kept if it lies in the closed domain, that
 //! is if a piece of a leaf touching it is inside: each such leaf marks the vertices it touches
 //! in their owners' masks before they are numbered, so they are numbered once, without gaps, in
-//! the order they would have without a domain. The same walk counts the triangles and edges.
+//! the order they would have without a domain. The labels walk counts the triangles and edges
+//! as if there were no domain; this walk corrects the counts where the domain changes them.
+//! Only leaves near the domain's boundary or outside it are walked (`near_domain_boundary`):
+//! the rest are wholly inside with their neighbours, and keep everything.
 
 use rayon::prelude::*;
 
+use crate::key::Dir;
 use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::fill::OWNED;
 use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
 use crate::slices::reset;
+use crate::tree::gallop;
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
@@ -65,33 +70,70 @@ impl Ctx<'_> {
 
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
     /// pieces' sides of every leaf and of the leaves across its E and N sides; in `used`, per
-    /// leaf, which of the vertices it owns lie in the domain (bits of `fill::own`); and per
-    /// chunk, the count of its triangles and edges ([`Ctx::count_mesh`]; vertices not yet).
+    /// leaf, which of the vertices it owns lie in the domain (bits of `fill::own`); and the
+    /// chunks' counts of triangles and edges in `totals`, counted by the labels walk as if
+    /// there were no domain, corrected where the domain changes them ([`Ctx::domain_counts`];
+    /// vertices not yet).
+    ///
+    /// Most leaves lie wholly inside with their E and N neighbours: they keep all their own
+    /// vertices and what the labels walk counted, and nothing needs to be read for them. Only
+    /// the others (leaves not wholly inside, and those whose E or N side touches one) are
+    /// walked, so the pass costs what the domain's boundary and outside hold.
     pub(super) fn domain_leaves(
         &self,
         dsides: &[u8],
         out: &mut Vec<u16>,
         used: &mut Vec<u8>,
-    ) -> Vec<[u32; 4]> {
-        let n = self.leaves.len();
-        reset(out, n, 0);
-        reset(used, n, 0);
-        // A leaf's vertices are owned by itself or by later leaves (those holding a cell north
-        // or east of its SW cell); marks beyond the chunk wait for the end.
-        let (later, totals): (Vec<Marks>, Vec<[u32; 4]>) = out
+        totals: &mut [[u32; 4]],
+    ) {
+        let slow = self.near_domain_boundary(dsides);
+        // Every leaf as if wholly inside with its neighbours, in one write ...
+        let inside: [u16; 4] = std::array::from_fn(|b| {
+            LeafDomain::INSIDE
+                .across_unless_border((b as u8) << 5)
+                .pack()
+        });
+        out.clear();
+        out.par_extend(
+            self.flags
+                .par_iter()
+                .map(|&f| inside[(f >> 5 & 3) as usize]),
+        );
+        used.clear();
+        used.par_extend(self.flags.par_iter().map(|&f| OWNED[f as usize]));
+        // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
+        // later leaves (those holding a cell north or east of its SW cell); marks beyond the
+        // chunk wait for the end.
+        let later: Vec<Marks> = out
             .par_chunks_mut(CHUNK)
             .zip(used.par_chunks_mut(CHUNK))
+            .zip(totals.par_iter_mut())
             .enumerate()
-            .map(|(ci, (part, used))| {
+            .map(|(ci, ((part, used), t))| {
                 let first = ci * CHUNK;
+                let lo = slow.partition_point(|&i| (i as usize) < first);
+                let hi = slow.partition_point(|&i| (i as usize) < first + part.len());
+                let slow = &slow[lo..hi];
                 let mut later = Vec::new();
-                let mut c = self.cell_cursor(first);
-                let mut t = [0u32; 4];
-                for (j, o) in part.iter_mut().enumerate() {
-                    let i = first + j;
+                let Some(&start) = slow.first() else {
+                    return later;
+                };
+                // Marked below, also by earlier leaves of the chunk.
+                for &i in slow {
+                    used[i as usize - first] = 0;
+                }
+                let mut c = self.cell_cursor(start as usize);
+                for &i in slow {
+                    let (i, j) = (i as usize, i as usize - first);
                     let (dom, full) = self.leaf_domain_at(i, dsides);
                     let cell = self.cell(i, &mut c);
-                    self.count_mesh(i, cell, Some(&dom), &mut t);
+                    if t[0] != u32::MAX {
+                        let (tr, b) = self.counts(i, cell, None);
+                        let (dtr, db) = self.counts(i, cell, Some(&dom));
+                        t[1] = t[1] - tr + dtr;
+                        t[2] = t[2] - b + db;
+                        t[3] = t[3] - (tr > 0) as u32 + (dtr > 0) as u32;
+                    }
                     if dom.sides == 15 && full {
                         // Its vertices are all inside, and the neighbours mark their own;
                         // any leaf its vertices' owners still need marks it (see `mark_used`).
@@ -108,15 +150,55 @@ impl Ctx<'_> {
                             }
                         });
                     }
-                    *o = dom.pack();
+                    part[j] = dom.pack();
                 }
-                (later, t)
+                later
             })
-            .unzip();
+            .collect();
         for (o, bit) in later.into_iter().flatten() {
             used[o as usize] |= bit;
         }
-        totals
+        for t in totals.iter_mut().filter(|t| t[0] != u32::MAX) {
+            t[0] = 0;
+        }
+    }
+
+    /// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than
+    /// "wholly inside, and so are the leaves across its E and N sides": those not wholly
+    /// inside, and the leaves across their W and S sides (whose E or N side they touch).
+    fn near_domain_boundary(&self, dsides: &[u8]) -> Vec<u32> {
+        let n = self.leaves.len() as u32;
+        let mut slow: Vec<u32> = dsides
+            .par_chunks(CHUNK)
+            .enumerate()
+            .flat_map_iter(|(ci, part)| {
+                let first = (ci * CHUNK) as u32;
+                let not_inside = part.iter().enumerate().filter(|(_, &d)| d & 15 != 15);
+                not_inside.map(move |(j, _)| first + j as u32)
+            })
+            .flat_map_iter(|j| {
+                let k = self.leaves[j as usize];
+                let first = k.first_cell();
+                // The leaf across the W (S) side at its lower (west) end; where it is finer,
+                // the side's other leaf is the one north (east) of it.
+                let across = |d: Dir, next: &[u32]| {
+                    let m = first
+                        .neighbour(d)
+                        .map(|c| gallop(self.leaves, j as usize, c));
+                    let other = m
+                        .filter(|&m| self.leaves[m].level() > k.level())
+                        .and_then(|m| next.get(m).copied())
+                        .filter(|&o| o < n);
+                    [m.map(|m| m as u32), other]
+                };
+                let [w0, w1] = across(Dir::W, &self.north);
+                let [s0, s1] = across(Dir::S, &self.east);
+                [Some(j), w0, w1, s0, s1].into_iter().flatten()
+            })
+            .collect();
+        slow.par_sort_unstable();
+        slow.dedup();
+        slow
     }
 
     /// What the domain does at leaf `i`, from the pieces' sides of it and of the leaves across

@@ -52,6 +52,23 @@ pub(crate) struct LeafDomain {
 }
 
 impl LeafDomain {
+    /// A leaf wholly inside whose neighbours across E and N are too.
+    pub(crate) const INSIDE: LeafDomain = LeafDomain {
+        sides: 15,
+        cut: None,
+        across: 15,
+    };
+
+    /// `across` cleared on the sides of a leaf (with flag byte `flags`) on the border of Q.
+    pub(crate) fn across_unless_border(mut self, flags: u8) -> LeafDomain {
+        for (side, bits) in [(E, 3), (N, 12)] {
+            if flags & BORDER[side] != 0 {
+                self.across &= !bits;
+            }
+        }
+        self
+    }
+
     fn inside(&self, side: usize) -> bool {
         self.sides & (1 << side) != 0
     }

@@ -161,7 +161,12 @@ impl Ctx<'_> {
 
     /// (triangles, boundary edges) of leaf `i`, with what the domain does there if there is one.
     #[inline]
-    fn counts(&self, i: usize, cell: Option<&CellInfo>, dom: Option<&LeafDomain>) -> (u32, u32) {
+    pub(super) fn counts(
+        &self,
+        i: usize,
+        cell: Option<&CellInfo>,
+        dom: Option<&LeafDomain>,
+    ) -> (u32, u32) {
         let f = self.flags[i];
         let copper_edges =
             cell.map_or(0, |c| input_sides(c, f).count_ones() + (c.diag != 0) as u32);

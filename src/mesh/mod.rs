@@ -275,15 +275,17 @@ impl Mesh {
                 plan
             }
             Some(recs) => {
-                ctx.labels::<2, false>([ctx.copper, recs], &mut scratch.labels2, &mut vbase);
+                // The triangles and edges are counted in the labels walk, and corrected
+                // where the domain changes them.
+                let mut totals =
+                    ctx.labels::<2, true>([ctx.copper, recs], &mut scratch.labels2, &mut vbase);
                 lap(&mut times.labels);
                 ctx.domain_sides(recs, &scratch.labels2, &mut scratch.dsides);
                 let (mut dleaf, mut vused) = (
                     std::mem::take(&mut ctx.dleaf),
                     std::mem::take(&mut ctx.vused),
                 );
-                // The triangles and edges are counted in the same walk.
-                let mut totals = ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused);
+                ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused, &mut totals);
                 (ctx.dleaf, ctx.vused) = (dleaf, vused);
                 lap(&mut times.domain);
                 ctx.number_vertices(&mut vbase, &mut totals);
@@ -331,12 +333,12 @@ pub struct MeshTimes {
     pub records: f64,
     /// East and north links, finer and border flags.
     pub links: f64,
-    /// Region labels along Morton order (and the domain's, in the same walk); without a
-    /// domain, the per-leaf counts too (they need nothing the labels walk does not have).
+    /// Region labels along Morton order (and the domain's, in the same walk), and the per-leaf
+    /// counts too (they need nothing the labels walk does not have).
     pub labels: f64,
     /// With a domain: which pieces of each leaf and which vertices are inside it, and the
-    /// per-leaf counts of triangles and edges, in one walk (its labels are in `labels`, walked
-    /// with the features').
+    /// counts corrected where it changes them (its labels are in `labels`, walked with the
+    /// features').
     pub domain: f64,
     /// The prefix sums of the counts (and with a domain the numbering of the kept vertices).
     pub counts: f64,
