@@ -270,9 +270,12 @@ impl Ctx<'_> {
         }
     }
 
-    /// What the domain does at leaf `i`, for the emitter.
+    /// What the domain does at leaf `i`, for the emitter: `None` where the leaf and its
+    /// neighbours are wholly inside, for which the emitter writes what it would without a
+    /// domain.
     #[inline]
-    pub(super) fn leaf_domain(&self, i: usize) -> LeafDomain {
-        LeafDomain::unpack(self.dleaf[i])
+    pub(super) fn leaf_domain(&self, i: usize) -> Option<LeafDomain> {
+        let d = LeafDomain::unpack(self.dleaf[i]);
+        (d != LeafDomain::INSIDE.across_unless_border(self.flags[i])).then_some(d)
     }
 }

@@ -37,7 +37,7 @@ pub(crate) struct LeafVertices<T = u32> {
 }
 
 /// What the mesh domain does at one leaf (only for layouts with a domain).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct LeafDomain {
     /// Bits (S, E, N, W) set where the piece of the leaf touching that side is inside the
     /// domain: all four alike unless the domain's boundary cuts the leaf.

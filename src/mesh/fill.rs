@@ -514,7 +514,7 @@ impl Ctx<'_> {
             |bit| base + self.rank::<DOMAIN>(i, bit),
             |o, bit| self.index::<DOMAIN>(o, bit, vbase),
         );
-        let dom = self.domain.is_some().then(|| self.leaf_domain(i));
+        let dom = self.domain.and_then(|_| self.leaf_domain(i));
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
     }
 }
