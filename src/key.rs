@@ -242,6 +242,22 @@ impl Key {
         Key((index << (2 * (MAX_LEVEL - level) + LEVEL_BITS)) | level as u64)
     }
 
+    /// The key as an integer with its level bits replaced by `tag` (< 32): for keys of one
+    /// level, the order of these integers is that of (key, tag).
+    #[inline]
+    pub(crate) const fn tagged(self, tag: u8) -> u64 {
+        (self.0 & !LEVEL_MASK) | tag as u64
+    }
+
+    /// The key and the tag of [`Key::tagged`], for a key at `level`.
+    #[inline]
+    pub(crate) const fn untagged(t: u64, level: u32) -> (Key, u8) {
+        (
+            Key((t & !LEVEL_MASK) | level as u64),
+            (t & LEVEL_MASK) as u8,
+        )
+    }
+
     /// How many finest-level cells the quadrant spans (4^(MAX_LEVEL - level)).
     #[inline]
     const fn subtree_span(self) -> u64 {

@@ -107,11 +107,19 @@ fn ring_records(
     }
 }
 
-/// A record's sort key, (cell, field) in one integer: the level bits of unit-cell keys are all
-/// D, so the field takes their place.
+/// A record as one integer whose order is the records' (cell, field, value): the cell's key
+/// tagged with the field in the high half, the value in the low (sorting integers is faster
+/// than sorting tuples).
 #[inline]
-fn sort_key(r: &Rec) -> u64 {
-    (r.0.raw() & !31) | r.1 as u64
+fn packed(r: Rec) -> u128 {
+    (r.0.tagged(r.1) as u128) << 64 | r.2 as u128
+}
+
+/// The record of [`packed`], whose cell is at level `d`.
+#[inline]
+fn unpacked(p: u128, d: u32) -> Rec {
+    let (key, field) = Key::untagged((p >> 64) as u64, d);
+    (key, field, p as u32)
 }
 
 /// [`boundary_cells`] into `cells` (cleared first, its allocation reused). The records are
@@ -150,7 +158,14 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         starts.windows(2).map(|w| &rings[w[0]..w[1]]).collect();
     let bits = (2 * d).min(10);
     let nb = 1usize << bits;
-    let bucket = |k: Key| (k.raw() >> 1 >> (62 - bits)) as usize;
+    // A record's bucket: the top `bits` of its cell's place in Morton order; `rest`: the
+    // place's other bits and the field, what the bucket is sorted by.
+    let below = 2 * d - bits;
+    let bucket = |k: Key| (k.index_in_level() >> below) as usize;
+    let rest = move |p: u128| {
+        let (k, field, _) = unpacked(p, d);
+        ((k.index_in_level() & ((1 << below) - 1)) << 3 | field as u64) as u32
+    };
     let each = |g: &[(u32, bool, &[Point])], emit: &mut dyn FnMut(Rec)| {
         for &(fi, left_inside, r) in g {
             ring_records(fi, left_inside, r, u, cell, &mut *emit);
@@ -165,12 +180,12 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         })
         .collect();
     // Bucket by bucket, each group's slice.
-    let mut recs: Vec<Rec> = Vec::new();
-    reset(&mut recs, total, (Key::ROOT, 0, 0));
+    let mut recs: Vec<u128> = Vec::new();
+    reset(&mut recs, total, 0);
     let slice_lens: Vec<usize> = (0..nb)
         .flat_map(|b| counts.iter().map(move |c| c[b]))
         .collect();
-    let mut outs: Vec<Vec<&mut [Rec]>> = counts.iter().map(|_| Vec::with_capacity(nb)).collect();
+    let mut outs: Vec<Vec<&mut [u128]>> = counts.iter().map(|_| Vec::with_capacity(nb)).collect();
     for (i, s) in split_slices(&mut recs, &slice_lens).into_iter().enumerate() {
         outs[i % counts.len()].push(s);
     }
@@ -178,7 +193,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         let mut at = vec![0; nb];
         each(g, &mut |r| {
             let b = bucket(r.0);
-            out[b][at[b]] = r;
+            out[b][at[b]] = packed(r);
             at[b] += 1;
         });
     });
@@ -186,21 +201,24 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let mut buckets = split_slices(&mut recs, &bucket_lens);
     buckets
         .par_iter_mut()
-        .for_each(|b| b.sort_unstable_by_key(|r| (sort_key(r), r.2)));
+        .for_each_init(Vec::new, |scratch, b| {
+            sort_bucket(b, scratch, below + 3, rest)
+        });
     // Merged into one cell each, bucket by bucket (a cell's records share its bucket): each
     // bucket counts its cells (cheaply, by runs), then writes them into its slice of `cells`.
+    let same_cell = |x: &u128, y: &u128| unpacked(*x, d).0 == unpacked(*y, d).0;
     let lens: Vec<usize> = buckets
         .par_iter()
-        .map(|b| b.chunk_by(|x, y| x.0 == y.0).count())
+        .map(|b| b.chunk_by(same_cell).count())
         .collect();
     reset(cells, lens.iter().sum(), CellInfo::default());
     buckets
         .par_iter()
         .zip(split_slices(cells, &lens))
         .for_each(|(bucket, out)| {
-            for (c, run) in out.iter_mut().zip(bucket.chunk_by(|x, y| x.0 == y.0)) {
-                c.key = run[0].0;
-                for &(_, field, v) in run {
+            for (c, run) in out.iter_mut().zip(bucket.chunk_by(same_cell)) {
+                c.key = unpacked(run[0], d).0;
+                for (_, field, v) in run.iter().map(|&p| unpacked(p, d)) {
                     match field {
                         4 => c.diag = v,
                         f => c.sides[f as usize] = v,
@@ -210,10 +228,88 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         });
 }
 
+/// Sorts one bucket's packed records (see [`packed`]) in their integer order: a stable LSD
+/// radix sort by `rest` (`width` bits: the cell within the bucket and the field), then each run
+/// of equal cell and field (only an invalid layout has one) by value. Wide keys (very fine
+/// grids) take a comparison sort.
+fn sort_bucket(b: &mut [u128], scratch: &mut Vec<u128>, width: u32, rest: impl Fn(u128) -> u32) {
+    const DIGIT: u32 = 11;
+    if width > 2 * DIGIT || b.len() < 64 {
+        b.sort_unstable();
+        return;
+    }
+    let passes = width.div_ceil(DIGIT);
+    let w = width.div_ceil(passes);
+    scratch.clear();
+    scratch.resize(b.len(), 0);
+    let mut count = vec![0usize; 1 << w];
+    let (mut src, mut dst): (&mut [u128], &mut [u128]) = (b, scratch);
+    for pass in 0..passes {
+        let digit = |p: u128| (rest(p) >> (pass * w) & ((1 << w) - 1)) as usize;
+        count.fill(0);
+        for &p in src.iter() {
+            count[digit(p)] += 1;
+        }
+        let mut at = 0;
+        for c in count.iter_mut() {
+            (*c, at) = (at, at + *c);
+        }
+        for &p in src.iter() {
+            let c = &mut count[digit(p)];
+            dst[*c] = p;
+            *c += 1;
+        }
+        std::mem::swap(&mut src, &mut dst);
+    }
+    if passes % 2 == 1 {
+        dst.copy_from_slice(src);
+        src = dst;
+    }
+    for run in src.chunk_by_mut(|x, y| x >> 64 == y >> 64) {
+        if run.len() > 1 {
+            run.sort_unstable();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::layout::geom::{Feature, Polygon};
+
+    #[test]
+    fn bucket_sort_is_the_integer_order() {
+        // Random records of unit cells at level d, with repeated (cell, field) pairs whose
+        // values differ: the radix sort (one pass or two) and the comparison sort must agree.
+        let mut s = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        for (d, len) in [(4, 100), (7, 300), (9, 2000), (13, 5000)] {
+            let below = 2 * d - (2 * d).min(10);
+            let rest = move |p: u128| {
+                let (k, field, _) = unpacked(p, d);
+                ((k.index_in_level() & ((1 << below) - 1)) << 3 | field as u64) as u32
+            };
+            // One bucket: the top bits fixed, the others random.
+            let top = next() % (1 << (2 * d - below));
+            let recs: Vec<u128> = (0..len)
+                .map(|_| {
+                    let place = (top << below) | (next() % (1 << below));
+                    let key = Key::from_index_in_level(place, d);
+                    packed((key, (next() % 5) as u8, (next() % 3) as u32))
+                })
+                .collect();
+            let mut want = recs.clone();
+            want.sort_unstable();
+            let mut got = recs;
+            sort_bucket(&mut got, &mut Vec::new(), below + 3, rest);
+            assert_eq!(got, want, "d = {d}");
+        }
+    }
 
     #[test]
     fn unit_triangle_cells() {
