@@ -72,8 +72,9 @@ impl Ctx<'_> {
     /// pieces' sides of every leaf and of the leaves across its E and N sides; in `used`, per
     /// leaf, which of the vertices it owns lie in the domain (bits of `fill::own`); and the
     /// chunks' counts of triangles and edges in `totals`, counted by the labels walk as if
-    /// there were no domain, corrected where the domain changes them ([`Ctx::domain_counts`];
-    /// vertices not yet).
+    /// there were no domain, corrected where the domain changes them ([`Ctx::domain_counts`]).
+    /// Returns which chunks have leaves that may not keep all the vertices they own (the
+    /// chunks whose vertices [`Ctx::number_vertices`] numbers again).
     ///
     /// Most leaves lie wholly inside with their E and N neighbours: they keep all their own
     /// vertices and what the labels walk counted, and nothing needs to be read for them. Only
@@ -85,7 +86,7 @@ impl Ctx<'_> {
         out: &mut Vec<u16>,
         used: &mut Vec<u8>,
         totals: &mut [[u32; 4]],
-    ) {
+    ) -> Vec<bool> {
         let slow = self.near_domain_boundary(dsides);
         // Every leaf as if wholly inside with its neighbours, in one write ...
         let inside: [u16; 4] = std::array::from_fn(|b| {
@@ -104,7 +105,7 @@ impl Ctx<'_> {
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
         // later leaves (those holding a cell north or east of its SW cell); marks beyond the
         // chunk wait for the end.
-        let later: Vec<Marks> = out
+        let (later, touched): (Vec<Marks>, Vec<bool>) = out
             .par_chunks_mut(CHUNK)
             .zip(used.par_chunks_mut(CHUNK))
             .zip(totals.par_iter_mut())
@@ -116,7 +117,7 @@ impl Ctx<'_> {
                 let slow = &slow[lo..hi];
                 let mut later = Vec::new();
                 let Some(&start) = slow.first() else {
-                    return later;
+                    return (later, false);
                 };
                 // Marked below, also by earlier leaves of the chunk.
                 for &i in slow {
@@ -152,15 +153,13 @@ impl Ctx<'_> {
                     }
                     part[j] = dom.pack();
                 }
-                later
+                (later, true)
             })
-            .collect();
+            .unzip();
         for (o, bit) in later.into_iter().flatten() {
             used[o as usize] |= bit;
         }
-        for t in totals.iter_mut().filter(|t| t[0] != u32::MAX) {
-            t[0] = 0;
-        }
+        touched
     }
 
     /// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than

@@ -139,14 +139,11 @@ impl Ctx<'_> {
         vbase[o] + self.rank::<DOMAIN>(o, bit)
     }
 
-    /// How many vertices leaf `i` numbers.
+    /// How many vertices leaf `i` numbers: all it owns, or with a mesh domain those inside.
     #[inline]
-    fn owned_count(&self, i: usize) -> u32 {
+    fn owned_count<const DOMAIN: bool>(&self, i: usize) -> u32 {
         // The rank of an eighth vertex, past the last.
-        match self.domain {
-            None => self.rank::<false>(i, 1 << 7),
-            Some(_) => self.rank::<true>(i, 1 << 7),
-        }
+        self.rank::<DOMAIN>(i, 1 << 7)
     }
 
     /// The rank of the vertex with bit `bit` among those leaf `o` numbers.
@@ -217,8 +214,8 @@ impl Ctx<'_> {
     }
 
     /// Counts leaf `i` (with its features' boundary record) into its chunk's totals `t`, its
-    /// first vertex (within the chunk) into `slot`; `t` becomes all `u32::MAX` if the tree is
-    /// not an edge-balanced refinement of the layout's. (Without a domain.)
+    /// first vertex (within the chunk) into `slot`, as if there were no domain; `t` becomes
+    /// all `u32::MAX` if the tree is not an edge-balanced refinement of the layout's.
     #[inline]
     pub(super) fn count_leaf(
         &self,
@@ -229,7 +226,7 @@ impl Ctx<'_> {
     ) {
         if self.count_mesh(i, cell, None, t) {
             *slot = t[0];
-            t[0] += self.owned_count(i);
+            t[0] += self.owned_count::<false>(i);
         }
     }
 
@@ -259,21 +256,24 @@ impl Ctx<'_> {
         true
     }
 
-    /// With a domain, once every leaf's kept vertices are marked: each leaf's first vertex
-    /// within its chunk into `vbase`, and each chunk's vertex count into `totals[..][0]`.
-    pub(super) fn number_vertices(&self, vbase: &mut Vec<u32>, totals: &mut [[u32; 4]]) {
-        reset(vbase, self.leaves.len(), 0);
+    /// With a domain, once every leaf's kept vertices are marked: in the chunks that have
+    /// leaves not keeping all they own (`touched`), each leaf's first vertex within its chunk
+    /// into `vbase`, and the chunk's vertex count into `totals[..][0]`. (The labels walk
+    /// numbered every chunk as if all were kept, which the others do.)
+    pub(super) fn number_vertices(&self, vbase: &mut [u32], totals: &mut [[u32; 4]], touched: &[bool]) {
         vbase
             .par_chunks_mut(CHUNK)
             .zip(totals.par_iter_mut())
+            .zip(touched.par_iter())
             .enumerate()
-            .for_each(|(ci, (vb, t))| {
-                if t[0] == u32::MAX {
+            .for_each(|(ci, ((vb, t), &touched))| {
+                if !touched || t[0] == u32::MAX {
                     return;
                 }
+                t[0] = 0;
                 for (j, slot) in vb.iter_mut().enumerate() {
                     *slot = t[0];
-                    t[0] += self.owned_count(ci * CHUNK + j);
+                    t[0] += self.owned_count::<true>(ci * CHUNK + j);
                 }
             });
     }

@@ -24,10 +24,9 @@ impl Ctx<'_> {
     /// `recs` are the features' records, and (for a mesh domain) the domain's, whose labels
     /// are then 1 inside the domain and 0 outside: one walk labels both, sharing the pushers.
     ///
-    /// With `COUNT`, the walk also counts each chunk's triangles and edges as if there were no
-    /// domain ([`Ctx::count_mesh`]) and returns the chunks' totals (else none); without a
-    /// domain it also numbers the vertices into `vbase` ([`Ctx::count_leaf`]; else `vbase` is
-    /// untouched).
+    /// With `COUNT`, the walk also does the count pass ([`Ctx::count_leaf`], as if there were
+    /// no domain) into `vbase` and returns the chunks' totals (else `vbase` is untouched, and
+    /// none returned).
     pub(super) fn labels<const N: usize, const COUNT: bool>(
         &self,
         recs: [Records<'_>; N],
@@ -38,8 +37,7 @@ impl Ctx<'_> {
         let n = self.leaves.len();
         reset(lab, n, [0u32; N]);
         // Per chunk, its slice of the vertex bases (empty slices when not counting).
-        let vertices = COUNT && self.domain.is_none();
-        let vbs: Vec<&mut [u32]> = if vertices {
+        let vbs: Vec<&mut [u32]> = if COUNT {
             reset(vbase, n, 0);
             vbase.chunks_mut(CHUNK).collect()
         } else {
@@ -62,10 +60,8 @@ impl Ctx<'_> {
                     let mut seeds = [None; N];
                     for (s, seed) in seeds.iter_mut().enumerate() {
                         let rec = recs[s].at(k, &mut cursors[s]);
-                        if vertices && s == 0 {
+                        if COUNT && s == 0 {
                             self.count_leaf(i, rec, &mut vb[j], &mut t);
-                        } else if COUNT && s == 0 {
-                            self.count_mesh(i, rec, None, &mut t);
                         }
                         *seed = rec.and_then(seed_labels);
                     }

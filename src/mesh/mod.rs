@@ -285,10 +285,11 @@ impl Mesh {
                     std::mem::take(&mut ctx.dleaf),
                     std::mem::take(&mut ctx.vused),
                 );
-                ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused, &mut totals);
+                let touched =
+                    ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused, &mut totals);
                 (ctx.dleaf, ctx.vused) = (dleaf, vused);
                 lap(&mut times.domain);
-                ctx.number_vertices(&mut vbase, &mut totals);
+                ctx.number_vertices(&mut vbase, &mut totals, &touched);
                 let plan = ctx.plan_from(vbase, totals)?;
                 lap(&mut times.counts);
                 ctx.fill(layout, &plan, &scratch.labels2, out);
