@@ -260,7 +260,12 @@ impl Ctx<'_> {
     /// leaves not keeping all they own (`touched`), each leaf's first vertex within its chunk
     /// into `vbase`, and the chunk's vertex count into `totals[..][0]`. (The labels walk
     /// numbered every chunk as if all were kept, which the others do.)
-    pub(super) fn number_vertices(&self, vbase: &mut [u32], totals: &mut [[u32; 4]], touched: &[bool]) {
+    pub(super) fn number_vertices(
+        &self,
+        vbase: &mut [u32],
+        totals: &mut [[u32; 4]],
+        touched: &[bool],
+    ) {
         vbase
             .par_chunks_mut(CHUNK)
             .zip(totals.par_iter_mut())

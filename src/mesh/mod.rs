@@ -275,8 +275,9 @@ impl Mesh {
                 plan
             }
             Some(recs) => {
-                // The triangles and edges are counted in the labels walk, and corrected
-                // where the domain changes them.
+                // The labels walk counts as if there were no domain; the domain's walk
+                // corrects the counts where it changes them, and the vertices of the chunks
+                // near its boundary are numbered again.
                 let mut totals =
                     ctx.labels::<2, true>([ctx.copper, recs], &mut scratch.labels2, &mut vbase);
                 lap(&mut times.labels);

@@ -274,44 +274,65 @@ fn missing_neighbours(ps: &[Key], masks: &[u8], members: Members<'_>) -> Vec<Key
 /// children need) and, below the root, the same-size neighbours those parents need. Returns
 /// them with the count of the neighbours added and the peak bytes of transient buffers.
 fn level_set(leaves: Vec<Key>, ps: &[Key], masks: &[u8], level: u32) -> (Vec<Key>, usize, usize) {
-    // A bitmap over the level's 4^level places in Morton order, where it takes at most two
-    // words per node: a lookup is then one load, and the union is a scan.
+    // A bitmap over the level's 4^level places where it takes at most two words per node
+    // (or is tiny anyway): a lookup is then one load, and the union a scan.
     let words = (1u64 << (2 * level)).div_ceil(64);
     if words <= 2 * (leaves.len() + ps.len()) as u64 + 1024 {
-        let mut bits = Vec::new();
-        reset(&mut bits, words as usize, 0u64);
-        mark_sorted(&mut bits, &leaves);
-        mark_sorted(&mut bits, ps);
-        let transient = 8 * (bits.len() + leaves.len()) + 9 * ps.len();
-        drop(leaves);
-        let new = if level == 0 {
-            Vec::new()
-        } else {
-            missing_neighbours(ps, masks, Members::Bits(&bits))
-        };
-        let mut added = 0;
-        for n in &new {
-            let ix = n.index_in_level();
-            let w = &mut bits[(ix >> 6) as usize];
-            added += (*w >> (ix & 63) & 1 == 0) as usize;
-            *w |= 1 << (ix & 63);
-        }
-        let items: Vec<(usize, &[u64])> = bits.chunks(TASK).enumerate().collect();
-        let mut set = Vec::new();
-        gather(&mut set, &items, Key::ROOT, |&(t, part), emit| {
-            for (i, &w) in part.iter().enumerate() {
-                let mut w = w;
-                while w != 0 {
-                    let ix = ((t * TASK + i) * 64) as u64 + w.trailing_zeros() as u64;
-                    emit(Key::from_index_in_level(ix, level));
-                    w &= w - 1;
-                }
-            }
-        });
-        // The leaves are gone before the neighbours and the set are made.
-        let later = 8 * (bits.len() + new.capacity() + set.len()) + 9 * ps.len();
-        return (set, added, transient.max(later));
+        dense_level_set(leaves, ps, masks, level, words as usize)
+    } else {
+        sparse_level_set(leaves, ps, masks, level)
     }
+}
+
+/// [`level_set`] on a bitmap of `words` words.
+fn dense_level_set(
+    leaves: Vec<Key>,
+    ps: &[Key],
+    masks: &[u8],
+    level: u32,
+    words: usize,
+) -> (Vec<Key>, usize, usize) {
+    let mut bits = Vec::new();
+    reset(&mut bits, words, 0u64);
+    mark_sorted(&mut bits, &leaves);
+    mark_sorted(&mut bits, ps);
+    let before = 8 * (bits.len() + leaves.len()) + 9 * ps.len();
+    drop(leaves);
+    let new = if level == 0 {
+        Vec::new()
+    } else {
+        missing_neighbours(ps, masks, Members::Bits(&bits))
+    };
+    let mut added = 0;
+    for n in &new {
+        let ix = n.index_in_level();
+        let w = &mut bits[(ix >> 6) as usize];
+        added += (*w >> (ix & 63) & 1 == 0) as usize;
+        *w |= 1 << (ix & 63);
+    }
+    let items: Vec<(usize, &[u64])> = bits.chunks(TASK).enumerate().collect();
+    let mut set = Vec::new();
+    gather(&mut set, &items, Key::ROOT, |&(t, part), emit| {
+        for (i, &w) in part.iter().enumerate() {
+            let mut w = w;
+            while w != 0 {
+                let ix = ((t * TASK + i) * 64) as u64 + w.trailing_zeros() as u64;
+                emit(Key::from_index_in_level(ix, level));
+                w &= w - 1;
+            }
+        }
+    });
+    let after = 8 * (bits.len() + new.capacity() + set.len()) + 9 * ps.len();
+    (set, added, before.max(after))
+}
+
+/// [`level_set`] by galloping searches in the sorted union, then a sort of the added nodes.
+fn sparse_level_set(
+    leaves: Vec<Key>,
+    ps: &[Key],
+    masks: &[u8],
+    level: u32,
+) -> (Vec<Key>, usize, usize) {
     let existing = union(&leaves, ps);
     let mut new = if level == 0 {
         Vec::new()
