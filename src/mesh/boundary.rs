@@ -122,6 +122,14 @@ fn unpacked(p: u128, d: u32) -> Rec {
     (key, field, p as u32)
 }
 
+/// What a packed record's bucket is sorted by: its cell's place in Morton order without the
+/// bucket's top bits (the `below` others), then the field.
+#[inline]
+fn within_bucket(p: u128, d: u32, below: u32) -> u32 {
+    let (k, field, _) = unpacked(p, d);
+    ((k.index_in_level() & ((1 << below) - 1)) << 3 | field as u64) as u32
+}
+
 /// [`boundary_cells`] into `cells` (cleared first, its allocation reused). The records are
 /// made afresh and freed before the mesh pass goes on, so that they do not add to its peak.
 ///
@@ -158,14 +166,9 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         starts.windows(2).map(|w| &rings[w[0]..w[1]]).collect();
     let bits = (2 * d).min(10);
     let nb = 1usize << bits;
-    // A record's bucket: the top `bits` of its cell's place in Morton order; `rest`: the
-    // place's other bits and the field, what the bucket is sorted by.
+    // A record's bucket: the top `bits` of its cell's place in Morton order.
     let below = 2 * d - bits;
     let bucket = |k: Key| (k.index_in_level() >> below) as usize;
-    let rest = move |p: u128| {
-        let (k, field, _) = unpacked(p, d);
-        ((k.index_in_level() & ((1 << below) - 1)) << 3 | field as u64) as u32
-    };
     let each = |g: &[(u32, bool, &[Point])], emit: &mut dyn FnMut(Rec)| {
         for &(fi, left_inside, r) in g {
             ring_records(fi, left_inside, r, u, cell, &mut *emit);
@@ -202,7 +205,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     buckets
         .par_iter_mut()
         .for_each_init(Vec::new, |scratch, b| {
-            sort_bucket(b, scratch, below + 3, rest)
+            sort_bucket(b, scratch, below + 3, |p| within_bucket(p, d, below))
         });
     // Merged into one cell each, bucket by bucket (a cell's records share its bucket): each
     // bucket counts its cells (cheaply, by runs), then writes them into its slice of `cells`.
@@ -290,10 +293,6 @@ mod tests {
         };
         for (d, len) in [(4, 100), (7, 300), (9, 2000), (13, 5000)] {
             let below = 2 * d - (2 * d).min(10);
-            let rest = move |p: u128| {
-                let (k, field, _) = unpacked(p, d);
-                ((k.index_in_level() & ((1 << below) - 1)) << 3 | field as u64) as u32
-            };
             // One bucket: the top bits fixed, the others random.
             let top = next() % (1 << (2 * d - below));
             let recs: Vec<u128> = (0..len)
@@ -306,7 +305,9 @@ mod tests {
             let mut want = recs.clone();
             want.sort_unstable();
             let mut got = recs;
-            sort_bucket(&mut got, &mut Vec::new(), below + 3, rest);
+            sort_bucket(&mut got, &mut Vec::new(), below + 3, |p| {
+                within_bucket(p, d, below)
+            });
             assert_eq!(got, want, "d = {d}");
         }
     }
