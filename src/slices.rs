@@ -49,6 +49,55 @@ pub(crate) fn gather<I: Sync, T: Copy + Send + Sync>(
         });
 }
 
+/// [`gather`] with the elements grouped by bucket: each goes to bucket `bucket(&t)` (< `nb`),
+/// the buckets follow each other in order, and within a bucket the elements keep the order of
+/// the groups and items that handed them out. Returns the buckets' lengths. Each group (a run
+/// of items; in parallel) counts its elements per bucket, then writes each straight into its
+/// own slice of its bucket: a radix step with no second buffer.
+pub(crate) fn gather_buckets<I: Sync, T: Copy + Send + Sync>(
+    out: &mut Vec<T>,
+    groups: &[&[I]],
+    blank: T,
+    nb: usize,
+    bucket: impl Fn(&T) -> usize + Sync,
+    each: impl Fn(&I, &mut dyn FnMut(T)) + Sync,
+) -> Vec<usize> {
+    if groups.is_empty() {
+        out.clear();
+        return vec![0; nb];
+    }
+    let counts: Vec<Vec<usize>> = groups
+        .par_iter()
+        .map(|g| {
+            let mut c = vec![0; nb];
+            for item in g.iter() {
+                each(item, &mut |t| c[bucket(&t)] += 1);
+            }
+            c
+        })
+        .collect();
+    // Bucket by bucket, each group's slice.
+    let slice_lens: Vec<usize> = (0..nb)
+        .flat_map(|b| counts.iter().map(move |c| c[b]))
+        .collect();
+    reset(out, slice_lens.iter().sum(), blank);
+    let mut outs: Vec<Vec<&mut [T]>> = groups.iter().map(|_| Vec::with_capacity(nb)).collect();
+    for (i, s) in split_slices(out, &slice_lens).into_iter().enumerate() {
+        outs[i % groups.len()].push(s);
+    }
+    groups.par_iter().zip(outs).for_each(|(g, mut out)| {
+        let mut at = vec![0; nb];
+        for item in g.iter() {
+            each(item, &mut |t| {
+                let b = bucket(&t);
+                out[b][at[b]] = t;
+                at[b] += 1;
+            });
+        }
+    });
+    (0..nb).map(|b| counts.iter().map(|c| c[b]).sum()).collect()
+}
+
 /// Splits `buf` into consecutive mutable slices of the given lengths.
 pub(crate) fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(lens.len());

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use crate::key::{Key, MAX_LEVEL};
 use crate::layout::geom::{ring_edges, steps, Layout, Point};
-use crate::slices::{reset, split_slices};
+use crate::slices::{gather_buckets, reset, split_slices};
 
 /// Sides of a cell, in counter-clockwise order from the bottom.
 pub(crate) const S: usize = 0;
@@ -165,42 +165,20 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let group_rings: Vec<&[(u32, bool, &[Point])]> =
         starts.windows(2).map(|w| &rings[w[0]..w[1]]).collect();
     let bits = (2 * d).min(10);
-    let nb = 1usize << bits;
     // A record's bucket: the top `bits` of its cell's place in Morton order.
     let below = 2 * d - bits;
-    let bucket = |k: Key| (k.index_in_level() >> below) as usize;
-    let each = |g: &[(u32, bool, &[Point])], emit: &mut dyn FnMut(Rec)| {
-        for &(fi, left_inside, r) in g {
-            ring_records(fi, left_inside, r, u, cell, &mut *emit);
-        }
-    };
-    let counts: Vec<Vec<usize>> = group_rings
-        .par_iter()
-        .map(|g| {
-            let mut c = vec![0; nb];
-            each(g, &mut |r| c[bucket(r.0)] += 1);
-            c
-        })
-        .collect();
-    // Bucket by bucket, each group's slice.
+    let bucket = |p: &u128| (unpacked(*p, d).0.index_in_level() >> below) as usize;
     let mut recs: Vec<u128> = Vec::new();
-    reset(&mut recs, total, 0);
-    let slice_lens: Vec<usize> = (0..nb)
-        .flat_map(|b| counts.iter().map(move |c| c[b]))
-        .collect();
-    let mut outs: Vec<Vec<&mut [u128]>> = counts.iter().map(|_| Vec::with_capacity(nb)).collect();
-    for (i, s) in split_slices(&mut recs, &slice_lens).into_iter().enumerate() {
-        outs[i % counts.len()].push(s);
-    }
-    group_rings.par_iter().zip(outs).for_each(|(g, mut out)| {
-        let mut at = vec![0; nb];
-        each(g, &mut |r| {
-            let b = bucket(r.0);
-            out[b][at[b]] = packed(r);
-            at[b] += 1;
-        });
-    });
-    let bucket_lens: Vec<usize> = (0..nb).map(|b| counts.iter().map(|c| c[b]).sum()).collect();
+    let bucket_lens = gather_buckets(
+        &mut recs,
+        &group_rings,
+        0,
+        1 << bits,
+        bucket,
+        |&(fi, left_inside, r), emit| {
+            ring_records(fi, left_inside, r, u, cell, |rec| emit(packed(rec)));
+        },
+    );
     let mut buckets = split_slices(&mut recs, &bucket_lens);
     buckets
         .par_iter_mut()

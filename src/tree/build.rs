@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{fill_gap, fill_gap_with, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
-use crate::slices::gather;
+use crate::slices::{gather, gather_buckets, split_slices};
 use crate::tree::{point_cell, LinearTree};
 
 /// The book's point quadtree: split while a square holds more than one point.
@@ -196,13 +196,48 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         }
     };
     let edges: Vec<(Point, Point)> = layout.edges().map(|e| (e.a, e.b)).collect();
-    let mut blocks = Vec::new();
-    gather(&mut blocks, &edges, Key::ROOT, |&(a, b), emit| {
-        edge_blocks(a, b, emit)
+    // Bucketed by their top Morton bits as they are made (groups of edges in parallel), then
+    // each bucket sorted and deduplicated on its own, in cache, instead of one big sort.
+    let group = edges
+        .len()
+        .div_ceil(4 * rayon::current_num_threads())
+        .max(1);
+    let groups: Vec<&[(Point, Point)]> = edges.chunks(group).collect();
+    let bits = (2 * (d - 1)).min(10);
+    let below = 2 * (d - 1) - bits;
+    let bucket = |k: &Key| (k.index_in_level() >> below) as usize;
+    let mut raw = Vec::new();
+    let lens = gather_buckets(
+        &mut raw,
+        &groups,
+        Key::ROOT,
+        1 << bits,
+        bucket,
+        |&(a, b), emit| edge_blocks(a, b, emit),
+    );
+    let mut buckets = split_slices(&mut raw, &lens);
+    buckets.par_iter_mut().for_each(|b| {
+        b.sort_unstable();
+        let n = distinct_prefix(b);
+        *b = &mut std::mem::take(b)[..n];
     });
-    blocks.par_sort_unstable();
-    blocks.dedup();
+    let mut blocks = Vec::new();
+    gather(&mut blocks, &buckets, Key::ROOT, |b, emit| {
+        b.iter().for_each(|&k| emit(k))
+    });
     blocks
+}
+
+/// Moves the distinct values of a sorted slice to its front; returns how many there are.
+fn distinct_prefix(b: &mut [Key]) -> usize {
+    let mut n = 0;
+    for r in 0..b.len() {
+        if n == 0 || b[r] != b[n - 1] {
+            b[n] = b[r];
+            n += 1;
+        }
+    }
+    n
 }
 
 /// The deepest squares whose *open interior* meets the boundary of the layout's mesh domain
