@@ -11,6 +11,7 @@ use crate::error::Error;
 use crate::key::{fill_gap, fill_gap_with, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
 use crate::slices::{gather, gather_buckets, split_slices};
+use crate::tree::balance::union;
 use crate::tree::{point_cell, LinearTree};
 
 /// The book's point quadtree: split while a square holds more than one point.
@@ -300,13 +301,14 @@ fn domain_blocks(layout: &Layout) -> Vec<Key> {
 /// The blocks to split for a layout: those of [`split_blocks`] and, with a mesh domain, of
 /// [`domain_blocks`], sorted, without the ones that hold another (their split is implied).
 fn all_blocks(layout: &Layout) -> Vec<Key> {
-    let mut blocks = split_blocks(layout);
+    let blocks = split_blocks(layout);
     if layout.domain().is_none() {
         return blocks;
     }
-    blocks.extend(domain_blocks(layout));
-    blocks.par_sort_unstable();
-    blocks.dedup();
+    let mut domain = domain_blocks(layout);
+    domain.par_sort_unstable();
+    domain.dedup();
+    let blocks = union(&blocks, &domain);
     // An ancestor sorts just before its descendants.
     let mut keep: Vec<Key> = Vec::with_capacity(blocks.len());
     for (i, &b) in blocks.iter().enumerate() {
