@@ -163,35 +163,107 @@ fn parents_with_masks(keys: &[Key], kind: Balance) -> (Vec<Key>, Vec<u8>) {
     (ps, masks)
 }
 
-/// Parents of the leaves, bucketed by the parents' level, each bucket sorted and distinct.
-fn leaf_parents_by_level(leaves: &[Key], depth: usize) -> Vec<Vec<Key>> {
-    let chunk = |leaves: &[Key]| {
-        let mut by: Vec<Vec<Key>> = vec![Vec::new(); depth];
-        for &k in leaves {
-            let l = k.level() as usize;
-            if l > 0 {
-                let p = k.parent_unchecked();
-                let v = &mut by[l - 1];
-                if v.last() != Some(&p) {
-                    v.push(p);
-                }
+/// The input leaves' parents at one level.
+enum Parents {
+    /// A bit per place of the level in Morton order.
+    Bits(Vec<u64>),
+    /// Sorted and distinct.
+    Sorted(Vec<Key>),
+}
+
+/// Words of a bitmap over the 4^level places of a level.
+fn level_words(level: u32) -> usize {
+    (1u64 << (2 * level)).div_ceil(64) as usize
+}
+
+/// The level of the quadrants that split the leaves into parallel tasks: their parents at
+/// levels ≥ `CUT + 3` fill whole words of a bitmap, apart from the other tasks'.
+const CUT: u32 = 3;
+
+/// What one task of [`leaf_parents_by_level`] hands back: (level, place) of the parents on
+/// the dense levels below `CUT + 3`, and the parents on the sparse levels.
+type TaskParents = (Vec<(usize, u64)>, Vec<Vec<Key>>);
+
+/// Parents of the leaves, by the parents' level: a bitmap where it is small next to the
+/// tree (at most two bytes per leaf, as every level of a board's tree), else sorted and
+/// distinct. In parallel over the leaves of each level-`CUT` quadrant.
+fn leaf_parents_by_level(leaves: &[Key], depth: usize) -> Vec<Parents> {
+    let budget = leaves.len() / 4 + 1024;
+    let mut bits: Vec<Option<Vec<u64>>> = (0..depth as u32)
+        .map(|l| {
+            (level_words(l) <= budget).then(|| {
+                let mut b = Vec::new();
+                reset(&mut b, level_words(l), 0u64);
+                b
+            })
+        })
+        .collect();
+    let quadrants = 1usize << (2 * CUT);
+    let bounds: Vec<usize> = (0..=quadrants)
+        .map(|q| match q {
+            _ if q == quadrants => leaves.len(),
+            _ => leaves.partition_point(|&k| k < Key::from_index_in_level(q as u64, CUT)),
+        })
+        .collect();
+    let dense: Vec<bool> = bits.iter().map(Option::is_some).collect();
+    // Each task's slice of every split bitmap (levels ≥ CUT + 3).
+    let mut slices: Vec<Vec<Option<&mut [u64]>>> = (0..quadrants)
+        .map(|_| (0..depth).map(|_| None).collect())
+        .collect();
+    for (l, b) in bits.iter_mut().enumerate() {
+        if let Some(b) = b.as_mut().filter(|_| l as u32 >= CUT + 3) {
+            for (q, part) in b.chunks_mut(level_words(l as u32) / quadrants).enumerate() {
+                slices[q][l] = Some(part);
             }
         }
-        by
-    };
-    if leaves.len() < PAR_MIN {
-        return chunk(leaves);
     }
-    let parts: Vec<Vec<Vec<Key>>> = leaves.par_chunks(PAR_MIN).map(chunk).collect();
-    (0..depth)
+    // Per task: the bits of the coarse dense levels, and the sparse levels' parents.
+    let parts: Vec<TaskParents> = slices
         .into_par_iter()
-        .map(|l| {
-            let mut v: Vec<Key> = Vec::with_capacity(parts.iter().map(|p| p[l].len()).sum());
-            for p in &parts {
-                let skip = (v.last().is_some() && v.last() == p[l].first()) as usize;
-                v.extend_from_slice(&p[l][skip..]);
+        .enumerate()
+        .map(|(q, mut slices)| {
+            let (mut coarse, mut sorted) = (Vec::new(), vec![Vec::new(); depth]);
+            for &k in &leaves[bounds[q]..bounds[q + 1]] {
+                let l = k.level() as usize;
+                if l == 0 {
+                    continue;
+                }
+                let p = k.parent_unchecked();
+                let ix = p.index_in_level();
+                match &mut slices[l - 1] {
+                    Some(part) => {
+                        let local = ix - ((q * part.len() * 64) as u64);
+                        part[(local >> 6) as usize] |= 1 << (ix & 63);
+                    }
+                    None if dense[l - 1] => coarse.push((l - 1, ix)),
+                    None => {
+                        let v: &mut Vec<Key> = &mut sorted[l - 1];
+                        if v.last() != Some(&p) {
+                            v.push(p);
+                        }
+                    }
+                }
             }
-            v
+            (coarse, sorted)
+        })
+        .collect();
+    let mut sorted: Vec<Vec<Key>> = vec![Vec::new(); depth];
+    for (coarse, lists) in parts {
+        for (l, ix) in coarse {
+            if let Some(b) = &mut bits[l] {
+                b[(ix >> 6) as usize] |= 1 << (ix & 63);
+            }
+        }
+        for (v, part) in sorted.iter_mut().zip(lists) {
+            let skip = (v.last().is_some() && v.last() == part.first()) as usize;
+            v.extend_from_slice(&part[skip..]);
+        }
+    }
+    bits.into_iter()
+        .zip(sorted)
+        .map(|(b, v)| match b {
+            Some(b) => Parents::Bits(b),
+            None => Parents::Sorted(v),
         })
         .collect()
 }
@@ -273,31 +345,29 @@ fn missing_neighbours(ps: &[Key], masks: &[u8], members: Members<'_>) -> Vec<Key
 /// parents of the next level's internal nodes (`ps`, with the masks of the directions their
 /// children need) and, below the root, the same-size neighbours those parents need. Returns
 /// them with the count of the neighbours added and the peak bytes of transient buffers.
-fn level_set(leaves: Vec<Key>, ps: &[Key], masks: &[u8], level: u32) -> (Vec<Key>, usize, usize) {
-    // A bitmap over the level's 4^level places where it takes at most two words per node
-    // (or is tiny anyway): a lookup is then one load, and the union a scan.
-    let words = (1u64 << (2 * level)).div_ceil(64);
-    if words <= 2 * (leaves.len() + ps.len()) as u64 + 1024 {
-        dense_level_set(leaves, ps, masks, level, words as usize)
-    } else {
-        sparse_level_set(leaves, ps, masks, level)
+fn level_set(leaves: Parents, ps: &[Key], masks: &[u8], level: u32) -> (Vec<Key>, usize, usize) {
+    match leaves {
+        Parents::Bits(bits) => dense_level_set(bits, ps, masks, level),
+        // A bitmap over the level's places where it takes at most two words per node (or is
+        // tiny anyway): a lookup is then one load, and the union a scan.
+        Parents::Sorted(leaves) if level_words(level) <= 2 * (leaves.len() + ps.len()) + 1024 => {
+            let mut bits = Vec::new();
+            reset(&mut bits, level_words(level), 0u64);
+            mark_sorted(&mut bits, &leaves);
+            dense_level_set(bits, ps, masks, level)
+        }
+        Parents::Sorted(leaves) => sparse_level_set(leaves, ps, masks, level),
     }
 }
 
-/// [`level_set`] on a bitmap of `words` words.
+/// [`level_set`] on a bitmap, `bits`, that holds the leaves' parents already.
 fn dense_level_set(
-    leaves: Vec<Key>,
+    mut bits: Vec<u64>,
     ps: &[Key],
     masks: &[u8],
     level: u32,
-    words: usize,
 ) -> (Vec<Key>, usize, usize) {
-    let mut bits = Vec::new();
-    reset(&mut bits, words, 0u64);
-    mark_sorted(&mut bits, &leaves);
     mark_sorted(&mut bits, ps);
-    let before = 8 * (bits.len() + leaves.len()) + 9 * ps.len();
-    drop(leaves);
     let new = if level == 0 {
         Vec::new()
     } else {
@@ -310,6 +380,13 @@ fn dense_level_set(
         added += (*w >> (ix & 63) & 1 == 0) as usize;
         *w |= 1 << (ix & 63);
     }
+    let set = keys_of(&bits, level);
+    let transient = 8 * (bits.len() + new.capacity() + set.len()) + 9 * ps.len();
+    (set, added, transient)
+}
+
+/// The nodes of a level's bitmap, in Morton order (in parallel: count, then write).
+fn keys_of(bits: &[u64], level: u32) -> Vec<Key> {
     let items: Vec<(usize, &[u64])> = bits.chunks(TASK).enumerate().collect();
     let mut set = Vec::new();
     gather(&mut set, &items, Key::ROOT, |&(t, part), emit| {
@@ -322,8 +399,7 @@ fn dense_level_set(
             }
         }
     });
-    let after = 8 * (bits.len() + new.capacity() + set.len()) + 9 * ps.len();
-    (set, added, before.max(after))
+    set
 }
 
 /// [`level_set`] by galloping searches in the sorted union, then a sort of the added nodes.
@@ -355,22 +431,29 @@ fn sparse_level_set(
 fn internal_sets(tree: &LinearTree, kind: Balance, stats: &mut BalanceStats) -> Vec<Vec<Key>> {
     let depth = tree.depth() as usize;
     let mut from_leaves = leaf_parents_by_level(tree.leaves(), depth);
+    let bytes = |p: &Parents| match p {
+        Parents::Bits(b) => 8 * b.len(),
+        Parents::Sorted(v) => 8 * v.len(),
+    };
     let mut sets: Vec<Vec<Key>> = vec![Vec::new(); depth];
-    // Keys held in from_leaves and sets, for the transient-memory report.
-    let mut held = from_leaves.iter().map(|v| v.len()).sum::<usize>();
+    // Bytes held in from_leaves and sets, for the transient-memory report.
+    let mut held: usize = from_leaves.iter().map(bytes).sum();
     for m in (0..depth).rev() {
-        let leaves = std::mem::take(&mut from_leaves[m]);
-        held -= leaves.len();
+        let leaves = std::mem::replace(&mut from_leaves[m], Parents::Sorted(Vec::new()));
+        held -= bytes(&leaves);
         let set = if m + 1 == depth {
-            leaves
+            match leaves {
+                Parents::Bits(bits) => keys_of(&bits, m as u32),
+                Parents::Sorted(v) => v,
+            }
         } else {
             let (ps, masks) = parents_with_masks(&sets[m + 1], kind);
             let (set, added, transient) = level_set(leaves, &ps, &masks, m as u32);
-            stats.peak_transient_bytes = stats.peak_transient_bytes.max(8 * held + transient);
+            stats.peak_transient_bytes = stats.peak_transient_bytes.max(held + transient);
             stats.peak_candidates = stats.peak_candidates.max(added);
             set
         };
-        held += set.len();
+        held += 8 * set.len();
         sets[m] = set;
     }
     stats.internal_nodes = sets.iter().map(|s| s.len()).sum();
