@@ -280,3 +280,21 @@ fn deep_sparse_levels_balance_as_pointer() {
         assert!(b.is_balanced(kind));
     }
 }
+
+#[test]
+fn coarse_leaves_at_the_origin_keep_their_parents() {
+    // The SW quadrant split once, the rest whole: its four leaves sort before every finer
+    // quadrant's key, and their parent must stay internal.
+    let c = Key::ROOT.children().unwrap();
+    let mut leaves: Vec<Key> = c[0].children().unwrap().to_vec();
+    leaves.extend(&c[1..]);
+    let t = LinearTree::from_leaves(3, leaves).unwrap();
+    let p = PointerTree::from_leaves(3, t.leaves()).unwrap();
+    for kind in [Balance::Edge, Balance::Corner] {
+        let b = t.balance(kind);
+        let mut pb = p.clone();
+        pb.balance(kind);
+        assert_eq!(b.leaves(), pb.leaves().as_slice());
+        assert_eq!(b.len(), 7);
+    }
+}

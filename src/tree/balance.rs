@@ -198,9 +198,12 @@ fn leaf_parents_by_level(leaves: &[Key], depth: usize) -> Vec<Parents> {
             })
         })
         .collect();
+    // Task q takes the leaves from quadrant q's key to quadrant q + 1's (a coarser leaf sorts
+    // just before the first quadrant it covers, so the first task starts at the first leaf).
     let quadrants = 1usize << (2 * CUT);
     let bounds: Vec<usize> = (0..=quadrants)
         .map(|q| match q {
+            0 => 0,
             _ if q == quadrants => leaves.len(),
             _ => leaves.partition_point(|&k| k < Key::from_index_in_level(q as u64, CUT)),
         })
