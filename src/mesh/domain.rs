@@ -89,17 +89,10 @@ impl Ctx<'_> {
     ) -> Vec<bool> {
         let slow = self.near_domain_boundary(dsides);
         // Every leaf as if wholly inside with its neighbours, in one write ...
-        let inside: [u16; 4] = std::array::from_fn(|b| {
-            LeafDomain::INSIDE
-                .across_unless_border((b as u8) << 5)
-                .pack()
-        });
+        let inside: [u16; 256] =
+            std::array::from_fn(|f| LeafDomain::INSIDE.across_unless_border(f as u8).pack());
         out.clear();
-        out.par_extend(
-            self.flags
-                .par_iter()
-                .map(|&f| inside[(f >> 5 & 3) as usize]),
-        );
+        out.par_extend(self.flags.par_iter().map(|&f| inside[f as usize]));
         used.clear();
         used.par_extend(self.flags.par_iter().map(|&f| OWNED[f as usize]));
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by

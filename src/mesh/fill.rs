@@ -3,10 +3,10 @@
 //! the border of Q), so a leaf owns its SW corner, the midpoints of its finer S and W sides, its
 //! centre, and on the E / N border of Q its corners there (a bit each, [`own`]; with a mesh
 //! domain only those inside); prefix sums give every leaf its slice of each output buffer. The
-//! per-leaf counts run inside another walk (the labels', or the domain's). **fill**: each leaf
-//! writes its vertices, triangles (counter-clockwise), regions and boundary edges into its
-//! slices. Indices of vertices owned by a neighbour come from that neighbour's slice base and the
-//! vertex's rank among the neighbour's (no searching).
+//! per-leaf counts run inside the labels walk (corrected by the domain's walk where a domain
+//! changes them). **fill**: each leaf writes its vertices, triangles (counter-clockwise),
+//! regions and boundary edges into its slices. Indices of vertices owned by a neighbour come
+//! from that neighbour's slice base and the vertex's rank among the neighbour's (no searching).
 
 use rayon::prelude::*;
 
@@ -213,9 +213,10 @@ impl Ctx<'_> {
         (tris, edges)
     }
 
-    /// Counts leaf `i` (with its features' boundary record) into its chunk's totals `t`, its
-    /// first vertex (within the chunk) into `slot`, as if there were no domain; `t` becomes
-    /// all `u32::MAX` if the tree is not an edge-balanced refinement of the layout's.
+    /// Counts leaf `i` (with its features' boundary record) into its chunk's totals `t`
+    /// (owned vertices, triangles, boundary edges, whether it has triangles), its first vertex
+    /// (within the chunk) into `slot`, as if there were no domain; `t` becomes all `u32::MAX`
+    /// if the tree is not an edge-balanced refinement of the layout's.
     #[inline]
     pub(super) fn count_leaf(
         &self,
@@ -224,36 +225,20 @@ impl Ctx<'_> {
         slot: &mut u32,
         t: &mut [u32; 4],
     ) {
-        if self.count_mesh(i, cell, None, t) {
-            *slot = t[0];
-            t[0] += self.owned_count::<false>(i);
-        }
-    }
-
-    /// Counts leaf `i`'s triangles, boundary edges and whether it has triangles into `t[1..]`;
-    /// false, and `t` all `u32::MAX`, if the tree is not an edge-balanced refinement of the
-    /// layout's.
-    #[inline]
-    pub(super) fn count_mesh(
-        &self,
-        i: usize,
-        cell: Option<&CellInfo>,
-        dom: Option<&LeafDomain>,
-        t: &mut [u32; 4],
-    ) -> bool {
         if cell.is_some_and(|c| c.diag != 0) && self.steiner(i) || !self.side_balanced(i) {
             // Neither happens for a balanced tree of the layout: a cut cell is a unit square,
             // and a finer side has exactly two leaves.
             *t = [u32::MAX; 4];
         }
         if t[0] == u32::MAX {
-            return false;
+            return;
         }
-        let (tr, b) = self.counts(i, cell, dom);
+        let (tr, b) = self.counts(i, cell, None);
+        *slot = t[0];
+        t[0] += self.owned_count::<false>(i);
         t[1] += tr;
         t[2] += b;
         t[3] += (tr > 0) as u32;
-        true
     }
 
     /// With a domain, once every leaf's kept vertices are marked: in the chunks that have

@@ -8,8 +8,9 @@
 //!
 //! The pass is a few parallel sweeps over the Morton-ordered leaves, one file each:
 //! `boundary.rs` (the boundary records, sorted by cell), `links.rs` (east and north neighbours,
-//! finer sides), `labels.rs` (regions along Morton order, and without a domain the counts in the
-//! same walk), `domain.rs` (what the mesh domain keeps), `fill.rs` (counts, prefix sums, and
+//! finer sides), `labels.rs` (regions along Morton order, and the counts in the same walk),
+//! `domain.rs` (what the mesh domain keeps and where it changes the counts), `fill.rs` (counts,
+//! prefix sums, and
 //! every leaf writing its slices through the per-leaf emitter of `emit.rs`).
 //! [`Mesh::from_tree_timed`] times each.
 //!

@@ -171,6 +171,18 @@ enum Parents {
     Sorted(Vec<Key>),
 }
 
+/// Sets bit `ix` of a bitmap.
+#[inline]
+fn set_bit(bits: &mut [u64], ix: u64) {
+    bits[(ix >> 6) as usize] |= 1 << (ix & 63);
+}
+
+/// Bit `ix` of a bitmap.
+#[inline]
+fn has_bit(bits: &[u64], ix: u64) -> bool {
+    bits[(ix >> 6) as usize] >> (ix & 63) & 1 != 0
+}
+
 /// Words of a bitmap over the 4^level places of a level.
 fn level_words(level: u32) -> usize {
     (1u64 << (2 * level)).div_ceil(64) as usize
@@ -236,7 +248,7 @@ fn leaf_parents_by_level(leaves: &[Key], depth: usize) -> Vec<Parents> {
                 match &mut slices[l - 1] {
                     Some(part) => {
                         let local = ix - ((q * part.len() * 64) as u64);
-                        part[(local >> 6) as usize] |= 1 << (ix & 63);
+                        set_bit(part, local);
                     }
                     None if dense[l - 1] => coarse.push((l - 1, ix)),
                     None => {
@@ -254,7 +266,7 @@ fn leaf_parents_by_level(leaves: &[Key], depth: usize) -> Vec<Parents> {
     for (coarse, lists) in parts {
         for (l, ix) in coarse {
             if let Some(b) = &mut bits[l] {
-                b[(ix >> 6) as usize] |= 1 << (ix & 63);
+                set_bit(b, ix);
             }
         }
         for (v, part) in sorted.iter_mut().zip(lists) {
@@ -296,7 +308,7 @@ fn mark_sorted(bits: &mut [u64], keys: &[Key]) {
             if ix >= hi {
                 break;
             }
-            part[((ix - lo) >> 6) as usize] |= 1 << (ix & 63);
+            set_bit(part, ix - lo);
         }
     });
 }
@@ -323,10 +335,7 @@ fn missing_neighbours(ps: &[Key], masks: &[u8], members: Members<'_>) -> Vec<Key
                     }
                     let Some(n) = p.neighbour(d) else { continue };
                     let found = match members {
-                        Members::Bits(b) => {
-                            let ix = n.index_in_level();
-                            b[(ix >> 6) as usize] >> (ix & 63) & 1 != 0
-                        }
+                        Members::Bits(b) => has_bit(b, n.index_in_level()),
                         Members::Sorted(existing) => {
                             n >= existing[0] && {
                                 hints[bit] = gallop(existing, hints[bit], n);
@@ -379,9 +388,8 @@ fn dense_level_set(
     let mut added = 0;
     for n in &new {
         let ix = n.index_in_level();
-        let w = &mut bits[(ix >> 6) as usize];
-        added += (*w >> (ix & 63) & 1 == 0) as usize;
-        *w |= 1 << (ix & 63);
+        added += !has_bit(&bits, ix) as usize;
+        set_bit(&mut bits, ix);
     }
     let set = keys_of(&bits, level);
     let transient = 8 * (bits.len() + new.capacity() + set.len()) + 9 * ps.len();

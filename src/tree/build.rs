@@ -217,28 +217,17 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         |&(a, b), emit| edge_blocks(a, b, emit),
     );
     let mut buckets = split_slices(&mut raw, &lens);
-    buckets.par_iter_mut().for_each(|b| {
-        b.sort_unstable();
-        let n = distinct_prefix(b);
-        *b = &mut std::mem::take(b)[..n];
-    });
+    buckets.par_iter_mut().for_each(|b| b.sort_unstable());
+    // Equal blocks share a bucket, where they are now neighbours.
     let mut blocks = Vec::new();
     gather(&mut blocks, &buckets, Key::ROOT, |b, emit| {
-        b.iter().for_each(|&k| emit(k))
+        for (j, &k) in b.iter().enumerate() {
+            if j == 0 || b[j - 1] != k {
+                emit(k);
+            }
+        }
     });
     blocks
-}
-
-/// Moves the distinct values of a sorted slice to its front; returns how many there are.
-fn distinct_prefix(b: &mut [Key]) -> usize {
-    let mut n = 0;
-    for r in 0..b.len() {
-        if n == 0 || b[r] != b[n - 1] {
-            b[n] = b[r];
-            n += 1;
-        }
-    }
-    n
 }
 
 /// The deepest squares whose *open interior* meets the boundary of the layout's mesh domain
