@@ -57,6 +57,8 @@ mod key;
 mod layout;
 mod mesh;
 mod mesher;
+// Huge pages for large buffers: one madvise call.
+mod pages;
 pub mod pointer;
 // The Python extension (feature `python`); numpy views of the mesh need raw pointers.
 #[cfg(feature = "python")]

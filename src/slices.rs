@@ -3,6 +3,8 @@
 
 use rayon::prelude::*;
 
+use crate::pages::advise_huge;
+
 /// Below this many elements a buffer is reset on the calling thread.
 const PAR_MIN: usize = 1 << 16;
 
@@ -14,6 +16,10 @@ pub(crate) fn reset<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
     if n < PAR_MIN {
         v.resize(n, value);
     } else {
+        if v.capacity() < n {
+            *v = Vec::with_capacity(n);
+            advise_huge(v);
+        }
         v.par_extend(rayon::iter::repeat_n(value, n));
     }
 }

@@ -18,6 +18,7 @@ use crate::mesh::{
     emit_leaf, input_sides, offsets, Ctx, LeafDomain, LeafVertices, Mesh, Sink, BORDER, CHUNK,
     FINER,
 };
+use crate::pages::advise_huge;
 use crate::slices::{reset, split_slices};
 
 /// A leaf's owned vertices, one bit each, in the order they are numbered: SW, S-mid, W-mid,
@@ -513,7 +514,9 @@ impl Ctx<'_> {
 /// small (so no page is touched twice), else the allocation it has.
 fn sized<T: Copy + Default + Send + Sync>(v: &mut Vec<T>, n: usize) {
     if v.capacity() < n {
+        // Zeroed by the kernel, not yet touched: the advice still applies to every page.
         *v = vec![T::default(); n];
+        advise_huge(v);
     } else {
         reset(v, n, T::default());
     }
