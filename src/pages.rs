@@ -36,3 +36,57 @@ fn advise(start: usize, bytes: usize) {
 
 #[cfg(not(target_os = "linux"))]
 fn advise(_start: usize, _bytes: usize) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The `VmFlags` of the mapping that holds `addr` (Linux's /proc/self/smaps).
+    #[cfg(target_os = "linux")]
+    fn vm_flags(addr: usize) -> Option<String> {
+        let smaps = std::fs::read_to_string("/proc/self/smaps").ok()?;
+        let mut inside = false;
+        for line in smaps.lines() {
+            let range = line
+                .split_whitespace()
+                .next()
+                .and_then(|r| r.split_once('-'));
+            if let Some((a, b)) = range.filter(|_| !line.starts_with("VmFlags")) {
+                if let (Ok(a), Ok(b)) = (usize::from_str_radix(a, 16), usize::from_str_radix(b, 16))
+                {
+                    inside = a <= addr && addr < b;
+                    continue;
+                }
+            }
+            if inside {
+                if let Some(f) = line.strip_prefix("VmFlags:") {
+                    return Some(f.to_string());
+                }
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn advice_keeps_the_contents_and_reaches_the_mapping() {
+        let mut v: Vec<u64> = (0..(1u64 << 21)).collect(); // 16 MiB
+        advise_huge(&mut v);
+        assert!(v.iter().enumerate().all(|(i, &x)| x == i as u64));
+        #[cfg(target_os = "linux")]
+        {
+            // Kernels built without transparent huge pages refuse the advice; CI's do not.
+            let thp = std::path::Path::new("/sys/kernel/mm/transparent_hugepage").exists();
+            if thp || std::env::var_os("MORTONMESH_REQUIRE_THP").is_some() {
+                let middle = v.as_ptr() as usize + v.len() * 4;
+                let flags = vm_flags(middle).expect("the buffer's mapping in /proc/self/smaps");
+                assert!(
+                    flags.split_whitespace().any(|f| f == "hg"),
+                    "VmFlags:{flags}"
+                );
+            }
+        }
+        // Small buffers are left alone (and nothing breaks for an empty one).
+        advise_huge(&mut Vec::<u8>::new());
+        advise_huge(&mut vec![1u8; 100]);
+    }
+}
