@@ -3,7 +3,8 @@
 //! transparent huge pages are usually enabled on request only (`madvise`), asking for them
 //! makes it one fault per 2 MiB. (docs/BENCHMARKS.md: a fifth of the 1e7 board's pipeline.)
 
-/// Buffers smaller than this keep the allocator's pages: one huge page would hold them.
+/// Buffers smaller than this keep the allocator's pages: at most one aligned huge page fits in
+/// them.
 const MIN_BYTES: usize = 4 << 20;
 
 /// Asks the kernel to back `v`'s allocation with huge pages where it is touched for the first

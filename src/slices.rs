@@ -10,7 +10,8 @@ const PAR_MIN: usize = 1 << 16;
 
 /// `v` as `n` copies of `value`, in the allocation it already has where that is large enough.
 /// Large buffers are written in parallel: their first touch faults in fresh pages, which one
-/// thread alone would do at a third of the pass's speed.
+/// thread alone would do at a third of the pass's speed. A fresh large allocation is advised
+/// onto huge pages first ([`advise_huge`]): a fault per 2 MiB instead of per 4 KiB.
 pub(crate) fn reset<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
     v.clear();
     if n < PAR_MIN {
