@@ -48,20 +48,19 @@ mod tests {
         let smaps = std::fs::read_to_string("/proc/self/smaps").ok()?;
         let mut inside = false;
         for line in smaps.lines() {
-            let range = line
+            if let Some(flags) = line.strip_prefix("VmFlags:") {
+                if inside {
+                    return Some(flags.to_string());
+                }
+            } else if let Some((a, b)) = line
                 .split_whitespace()
                 .next()
-                .and_then(|r| r.split_once('-'));
-            if let Some((a, b)) = range.filter(|_| !line.starts_with("VmFlags")) {
+                .and_then(|r| r.split_once('-'))
+            {
+                // A mapping's header line: `start-end perms ...`, in hexadecimal.
                 if let (Ok(a), Ok(b)) = (usize::from_str_radix(a, 16), usize::from_str_radix(b, 16))
                 {
                     inside = a <= addr && addr < b;
-                    continue;
-                }
-            }
-            if inside {
-                if let Some(f) = line.strip_prefix("VmFlags:") {
-                    return Some(f.to_string());
                 }
             }
         }
