@@ -22,6 +22,33 @@ pub(crate) fn input_sides(c: &CellInfo, flags: u8) -> u8 {
     m
 }
 
+/// Per mask of finer sides (S, E, N, W in bits 0..4), the Steiner fan's ring: the boundary
+/// vertices counter-clockwise from SW as positions in [SW, S-mid, SE, E-mid, NE, N-mid, NW,
+/// W-mid] (each corner followed by the midpoint of the side after it, if that side is finer),
+/// the first repeated at the end, and the ring's length. A table, so that the fan has no
+/// modulo and no branch per vertex.
+const FANS: [([u8; 9], u8); 16] = {
+    let mut t = [([0u8; 9], 0u8); 16];
+    let mut f = 0;
+    while f < 16 {
+        let mut m = 0;
+        let mut side = 0;
+        while side < 4 {
+            t[f].0[m] = 2 * side as u8;
+            m += 1;
+            if f & (1 << side) != 0 {
+                t[f].0[m] = 2 * side as u8 + 1;
+                m += 1;
+            }
+            side += 1;
+        }
+        t[f].0[m] = 0;
+        t[f].1 = m as u8;
+        f += 1;
+    }
+    t
+};
+
 /// Where [`emit_leaf`] writes: triangles with their region, boundary edges with their tag.
 pub(crate) trait Sink {
     fn tri(&mut self, a: u32, b: u32, c: u32, region: u32);
@@ -151,19 +178,25 @@ pub(crate) fn emit_leaf(
         }
     } else if keep_lower {
         if let Some(c) = v.centre {
-            // The boundary vertices counter-clockwise from SW, each corner followed by the
-            // midpoint of the side after it, if that side is finer.
             let r = material(label);
-            let mut ring = [0u32; 8];
-            let mut m = 0;
-            for (corner, mid) in v.corners.iter().zip(&v.mids) {
-                for x in std::iter::once(corner).chain(mid) {
-                    ring[m] = *x;
-                    m += 1;
-                }
-            }
-            for t in 0..m {
-                out.tri(c, ring[t], ring[(t + 1) % m], r);
+            let [ms, me, mn, mw] = v.mids;
+            let finer = ms.is_some() as usize
+                | (me.is_some() as usize) << 1
+                | (mn.is_some() as usize) << 2
+                | (mw.is_some() as usize) << 3;
+            let at = [
+                sw,
+                ms.unwrap_or(0),
+                se,
+                me.unwrap_or(0),
+                ne,
+                mn.unwrap_or(0),
+                nw,
+                mw.unwrap_or(0),
+            ];
+            let (ring, m) = &FANS[finer];
+            for t in 0..*m as usize {
+                out.tri(c, at[ring[t] as usize], at[ring[t + 1] as usize], r);
             }
         } else {
             let r = material(label);
