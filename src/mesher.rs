@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::io::Format;
 use crate::key::Key;
 use crate::layout::geom::Layout;
-use crate::layout::{parse_layout, InputError, InputErrorKind};
+use crate::layout::{parse_geojson, parse_layout, validate_layout, InputError, InputErrorKind};
 use crate::mesh::{Mesh, MeshScratch};
 use crate::tree::{Balance, LinearTree};
 
@@ -193,18 +193,51 @@ impl Mesher {
     /// # Ok::<(), mortonmesh::MesherError>(())
     /// ```
     pub fn mesh_into(&mut self, layout: &Layout, mesh: &mut Mesh) -> Result<(), Error> {
+        self.pipeline(layout, mesh, || Ok(()))
+    }
+
+    /// Build, balance and mesh into `mesh`, with `check` on a thread of its own beside the
+    /// build and the balance (the validation: those never panic on an invalid layout, they
+    /// describe what is there); if `check` fails, its error and no mesh.
+    fn pipeline<E: From<Error> + Send>(
+        &mut self,
+        layout: &Layout,
+        mesh: &mut Mesh,
+        check: impl FnOnce() -> Result<(), E> + Send,
+    ) -> Result<(), E> {
         let balance = self.balance;
         let mut s = std::mem::take(&mut self.scratch);
+        let buffer = std::mem::take(&mut s.balanced);
         let result = self.run(|| {
-            let built = LinearTree::from_layout(layout);
-            let (tree, _) = built.balance_into(balance, std::mem::take(&mut s.balanced));
-            drop(built);
-            let result = Mesh::from_tree_in(layout, &tree, &mut s.mesh, mesh);
+            let (valid, tree) = rayon::join(check, || {
+                let built = LinearTree::from_layout(layout);
+                built.balance_into(balance, buffer).0
+            });
+            let result = valid.and_then(|()| {
+                Mesh::from_tree_in(layout, &tree, &mut s.mesh, mesh)
+                    .map(|_| ())
+                    .map_err(E::from)
+            });
             s.balanced = tree.into_leaves();
             result
         });
         self.scratch = s;
-        result.map(|_| ())
+        result
+    }
+
+    /// Validates a parsed layout and meshes it, the validation beside the build and balance;
+    /// the errors of [`validate_layout`] then [`Mesher::mesh_checked`], in that order.
+    fn mesh_validating(&mut self, layout: &Layout) -> Result<Mesh, MesherError> {
+        if let Err(e) = Mesher::check_size(layout) {
+            // An invalid layout is reported as such even when it is also too large.
+            self.run(|| validate_layout(layout))?;
+            return Err(e);
+        }
+        let mut mesh = Mesh::default();
+        self.pipeline(layout, &mut mesh, || {
+            validate_layout(layout).map_err(MesherError::from)
+        })?;
+        Ok(mesh)
     }
 
     /// Refuses a layout whose boundaries are longer than [`MAX_PERIMETER`] (its mesh would not
@@ -228,7 +261,8 @@ impl Mesher {
 
     /// Parses and validates a GeoJSON layout ([`parse_layout`]) and meshes it
     /// ([`Mesher::mesh_checked`]); returns the layout too (writers and [`Mesh::validate`]
-    /// need it).
+    /// need it). The validation runs beside the build and the balance, on a thread of its own:
+    /// the errors are those of [`parse_layout`] then [`Mesher::mesh_checked`], in that order.
     ///
     /// ```
     /// let mut mesher = mortonmesh::Mesher::default();
@@ -241,8 +275,8 @@ impl Mesher {
     /// # Ok::<(), mortonmesh::MesherError>(())
     /// ```
     pub fn mesh_geojson(&mut self, text: &str) -> Result<(Layout, Mesh), MesherError> {
-        let layout = self.run(|| parse_layout(text))?;
-        let mesh = self.mesh_checked(&layout)?;
+        let layout = self.run(|| parse_geojson(text))?;
+        let mesh = self.mesh_validating(&layout)?;
         Ok((layout, mesh))
     }
 
@@ -260,6 +294,16 @@ impl Mesher {
     /// `cannot read: ...` message, one that is not UTF-8 an
     /// [`InputErrorKind::NotUtf8`](crate::InputErrorKind::NotUtf8) error.
     pub fn read_file(&mut self, path: &Path) -> Result<Layout, MesherError> {
+        self.read_parsed(path, parse_layout)
+    }
+
+    /// Reads a layout file with `parse` ([`parse_layout`] or [`parse_geojson`]), errors naming
+    /// the file.
+    fn read_parsed(
+        &mut self,
+        path: &Path,
+        parse: fn(&str) -> Result<Layout, InputError>,
+    ) -> Result<Layout, MesherError> {
         let mut bytes = std::mem::take(&mut self.scratch.text).into_bytes();
         bytes.clear();
         let read = std::fs::File::open(path).and_then(|mut f| f.read_to_end(&mut bytes));
@@ -271,7 +315,7 @@ impl Mesher {
             Ok(_) => match utf8(&bytes) {
                 Err(e) => Err(e),
                 Ok(text) => {
-                    let parse = || parse_layout(text);
+                    let parse = || parse(text);
                     match &self.pool {
                         Some(p) => p.install(parse),
                         None => parse(),
@@ -285,14 +329,17 @@ impl Mesher {
         Ok(result.map_err(|e| e.with_file(path))?)
     }
 
-    /// [`Mesher::read_file`], then [`Mesher::mesh_checked`] (a layout too large names the file).
+    /// [`Mesher::read_file`], then [`Mesher::mesh_checked`] (a layout too large names the
+    /// file); the validation runs beside the build and the balance, as in
+    /// [`Mesher::mesh_geojson`].
     pub fn mesh_file(&mut self, path: &Path) -> Result<(Layout, Mesh), MesherError> {
-        let layout = self.read_file(path)?;
-        let mesh = self.mesh_checked(&layout).map_err(|e| match e {
+        let layout = self.read_parsed(path, parse_geojson)?;
+        let mesh = self.mesh_validating(&layout).map_err(|e| match e {
             MesherError::TooLarge { perimeter, .. } => MesherError::TooLarge {
                 perimeter,
                 file: Some(path.to_path_buf()),
             },
+            MesherError::Input(e) => MesherError::Input(e.with_file(path)),
             e => e,
         })?;
         Ok((layout, mesh))

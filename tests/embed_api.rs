@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use common::{arb_domain_layout, arb_layout};
 use mortonmesh::{
-    parse_layout, Balance, InputErrorKind as K, Layout, LayoutBuilder, LinearTree, Mesh, Mesher,
-    MesherError, MesherOptions, Point, Rings, Threads,
+    parse_layout, read_layout, Balance, InputErrorKind as K, Layout, LayoutBuilder, LinearTree,
+    Mesh, Mesher, MesherError, MesherOptions, Point, Rings, Threads,
 };
 use proptest::prelude::*;
 
@@ -474,7 +474,48 @@ fn mesher_errors() {
     let big = dir.join("huge.geojson");
     std::fs::write(&big, r#"{"type":"FeatureCollection","size":67108864,"features":[{"type":"Feature",
       "geometry":{"type":"Polygon","coordinates":[[[0,0],[33554432,0],[33554432,33554432],[0,33554432],[0,0]]]}}]}"#).unwrap();
-    for path in [big.clone(), dir.join("missing.geojson"), path.clone()] {
+    // Both too large and invalid (two squares overlapping): the validation's error, as when
+    // the validation ran before anything else; and an invalid layout of ordinary size, whose
+    // validation runs beside the build.
+    let big_bad = dir.join("huge_bad.geojson");
+    let square = |name: &str, x: u32| {
+        format!(
+            r#"{{"type":"Feature","properties":{{"name":"{name}"}},"geometry":{{"type":"Polygon",
+            "coordinates":[[[{x},0],[{e},0],[{e},33554432],[{x},33554432],[{x},0]]]}}}}"#,
+            e = x + 33554432
+        )
+    };
+    std::fs::write(
+        &big_bad,
+        format!(
+            r#"{{"type":"FeatureCollection","size":67108864,"features":[{},{}]}}"#,
+            square("a", 0),
+            square("b", 1 << 20)
+        ),
+    )
+    .unwrap();
+    let crossing = dir.join("crossing.geojson");
+    let small = r#"{"type":"FeatureCollection","size":16,"features":[
+      {"type":"Feature","properties":{"name":"a"},"geometry":{"type":"Polygon","coordinates":[[[1,1],[6,1],[6,6],[1,6],[1,1]]]}},
+      {"type":"Feature","properties":{"name":"b"},"geometry":{"type":"Polygon","coordinates":[[[4,4],[9,4],[9,9],[4,9],[4,4]]]}}]}"#;
+    std::fs::write(&crossing, small).unwrap();
+    let e = mesher.mesh_geojson(small).unwrap_err();
+    assert_eq!(e, MesherError::Input(parse_layout(small).unwrap_err()));
+    for bad in [&big_bad, &crossing] {
+        let e = mesher.mesh_file(bad).unwrap_err();
+        let MesherError::Input(e) = e else {
+            panic!("{} is invalid: {e}", bad.display())
+        };
+        assert_eq!(e, read_layout(bad).unwrap_err());
+        assert!(e.to_string().contains("\"b\""), "{e}");
+    }
+    for path in [
+        big.clone(),
+        big_bad,
+        crossing,
+        dir.join("missing.geojson"),
+        path.clone(),
+    ] {
         let cli = std::process::Command::new(env!("CARGO_BIN_EXE_mortonmesh"))
             .arg("mesh")
             .arg(&path)

@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use rayon::prelude::*;
 
 use mortonmesh::{write_file_atomically, write_geojson, Balance, Error, Format};
-use pipeline::{output_name, Engine, Failure, Job, KicadArgs, Loaded, Outcome, Phases};
+use pipeline::{output_name, Engine, Failure, Job, KicadArgs, Loaded, Outcome, Phases, Validation};
 
 /// The sample board meshed when no arguments are given (see docs/examples).
 const SAMPLE: &str = include_str!("../../docs/examples/aioc_k1_fcu_100um.geojson");
@@ -394,8 +394,13 @@ fn spinner(show: bool) -> Option<indicatif::ProgressBar> {
 }
 
 /// Reads an input (GeoJSON or KiCad), printing the import summary unless `quiet`.
-fn load(input: &Path, kicad: &KicadArgs, quiet: bool) -> Result<Vec<Loaded>, Failure> {
-    let (loaded, summary) = pipeline::load_all(input, kicad)?;
+fn load(
+    input: &Path,
+    kicad: &KicadArgs,
+    quiet: bool,
+    when: Validation,
+) -> Result<Vec<Loaded>, Failure> {
+    let (loaded, summary) = pipeline::load_all(input, kicad, when)?;
     if let (Some(s), false) = (summary, quiet) {
         eprintln!("{}: {s}", input.display());
     }
@@ -427,7 +432,7 @@ fn run_single(
     }
     // A board of about a million leaves or more is a few hundred kilobytes of GeoJSON.
     let progress = spinner(!quiet && std::fs::metadata(input).is_ok_and(|m| m.len() > 256 << 10));
-    let loaded = match load(input, kicad, quiet) {
+    let loaded = match load(input, kicad, quiet, Validation::BesideBuild) {
         Ok(l) => l,
         Err(f) => {
             if let Some(p) = progress {
@@ -466,7 +471,7 @@ fn run_import(input: &Path, output: Option<PathBuf>, kicad: &KicadArgs, quiet: b
     if !pipeline::is_kicad(input) {
         return usage("import reads KiCad boards (.kicad_pcb)");
     }
-    let loaded = match load(input, kicad, quiet) {
+    let loaded = match load(input, kicad, quiet, Validation::Now) {
         Ok(l) => l,
         Err(f) => return report(input, &f),
     };
@@ -541,7 +546,7 @@ fn run_batch(
         .par_iter()
         .map(|input| {
             let stem = input.file_stem().unwrap_or(input.as_os_str());
-            let r = match pipeline::load_all(input, kicad) {
+            let r = match pipeline::load_all(input, kicad, Validation::BesideBuild) {
                 Err(f) => (vec![(input.display().to_string(), Err(f))], None),
                 Ok((loaded, summary)) => {
                     let many = loaded.len() > 1;
@@ -622,7 +627,7 @@ fn run_check(inputs: &[PathBuf], kicad: &KicadArgs) -> i32 {
     let mut worst = 0;
     for input in inputs {
         let t = Instant::now();
-        match load(input, kicad, false) {
+        match load(input, kicad, false, Validation::Now) {
             Ok(loaded) => {
                 for l in &loaded {
                     let layout = &l.layout;
@@ -651,7 +656,7 @@ fn run_tree(
     output: &Path,
     kicad: &KicadArgs,
 ) -> i32 {
-    let loaded = match load(input, kicad, false) {
+    let loaded = match load(input, kicad, false, Validation::Now) {
         Ok(l) => l,
         Err(f) => return report(input, &f),
     };
@@ -728,15 +733,15 @@ fn run_bench(
             .map(|p| (p.clone(), Format::MshBinary))
             .collect();
         let r = if kicad_file {
-            pipeline::load_text_as(&text, true, kicad, Instant::now()).and_then(|(l, _)| {
-                match l.first() {
+            pipeline::load_text_as(&text, true, kicad, Validation::Now, Instant::now()).and_then(
+                |(l, _)| match l.first() {
                     Some(l) => job.run_loaded(l, &targets, None),
                     None => Err(Failure::Internal(Error::Write {
                         kind: std::io::ErrorKind::Other,
                         message: "the import gave no layer".into(),
                     })),
-                }
-            })
+                },
+            )
         } else {
             job.run_text(&text, &targets, None)
         };

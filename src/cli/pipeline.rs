@@ -88,8 +88,11 @@ pub struct Phases {
     pub build: f64,
     pub balance: f64,
     pub mesh: f64,
-    /// Parse through mesh (writing excluded).
+    /// Parse through mesh (writing excluded), wall clock: less than the sum of the phases
+    /// when the validation ran beside the build and the balance.
     pub total: f64,
+    /// The validation ran on a thread of its own beside the build and the balance.
+    pub validate_beside: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub write: Option<f64>,
     /// The linear engine's mesh phase, pass by pass.
@@ -98,8 +101,12 @@ pub struct Phases {
 }
 
 impl Phases {
-    fn finish(mut self) -> Phases {
-        self.total = self.parse + self.validate + self.build + self.balance + self.mesh;
+    /// Sets the total from the phases; `tree`: the wall clock of validation, build and
+    /// balance when the validation ran beside the other two.
+    fn finish(mut self, tree: Option<f64>) -> Phases {
+        self.validate_beside = tree.is_some();
+        let tree = tree.unwrap_or(self.validate + self.build + self.balance);
+        self.total = self.parse + tree + self.mesh;
         self
     }
 
@@ -138,6 +145,7 @@ impl Phases {
             balance: med(&|p| p.balance),
             mesh: med(&|p| p.mesh),
             total: med(&|p| p.total),
+            validate_beside: runs.iter().any(|p| p.validate_beside),
             write,
             mesh_passes,
         }
@@ -233,11 +241,23 @@ pub fn output_name(base: &Path, layer: Option<&str>, many: bool) -> PathBuf {
     }
 }
 
-/// One layout read from an input: its KiCad layer (if any), and parse / validate seconds.
+/// One layout read from an input: its KiCad layer (if any), parse / validate seconds, and
+/// whether it is validated yet (a GeoJSON layout read to be meshed is validated beside its
+/// build, see [`Job::run_loaded`]).
 pub struct Loaded {
     pub layer: Option<String>,
     pub layout: Layout,
     pub secs: [f64; 2],
+    pub validated: bool,
+}
+
+/// When a GeoJSON layout is validated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Validation {
+    /// As it is read.
+    Now,
+    /// Beside the build and the balance, by [`Job::run_loaded`].
+    BesideBuild,
 }
 
 /// Reads a file as UTF-8 text: not UTF-8 is bad input (with the byte offset), not an I/O
@@ -247,12 +267,17 @@ pub fn read_text(path: &Path) -> Result<String, Failure> {
     String::from_utf8(bytes).map_err(|e| Failure::Input(InputError::from_utf8(&e)))
 }
 
-/// Reads and validates an input file, GeoJSON or KiCad (by extension): one layout per layer,
-/// and the KiCad import summary (`None` for GeoJSON).
-pub fn load_all(path: &Path, kicad: &KicadArgs) -> Result<(Vec<Loaded>, Option<String>), Failure> {
+/// Reads an input file, GeoJSON or KiCad (by extension), validated now or later (a KiCad
+/// import always validates): one layout per layer, and the KiCad import summary (`None` for
+/// GeoJSON).
+pub fn load_all(
+    path: &Path,
+    kicad: &KicadArgs,
+    when: Validation,
+) -> Result<(Vec<Loaded>, Option<String>), Failure> {
     let t = Instant::now();
     let text = read_text(path)?;
-    load_text_as(&text, is_kicad(path), kicad, t)
+    load_text_as(&text, is_kicad(path), kicad, when, t)
 }
 
 /// [`load_all`] on text already read (`t`: when reading started).
@@ -260,6 +285,7 @@ pub fn load_text_as(
     text: &str,
     kicad_file: bool,
     kicad: &KicadArgs,
+    when: Validation,
     t: Instant,
 ) -> Result<(Vec<Loaded>, Option<String>), Failure> {
     if kicad_file {
@@ -275,29 +301,32 @@ pub fn load_text_as(
                 layer: Some(l),
                 layout,
                 secs,
+                validated: true,
             })
             .collect();
         return Ok((loaded, Some(summary)));
     }
-    let (layout, mut secs) = load_text(text)?;
-    secs[0] = t.elapsed().as_secs_f64() - secs[1]; // reading counts as parsing
-    Ok((
-        vec![Loaded {
-            layer: None,
-            layout,
-            secs,
-        }],
-        None,
-    ))
+    let mut loaded = load_text(text, when)?;
+    loaded.secs[0] = t.elapsed().as_secs_f64() - loaded.secs[1]; // reading counts as parsing
+    Ok((vec![loaded], None))
 }
 
-fn load_text(text: &str) -> Result<(Layout, [f64; 2]), Failure> {
+fn load_text(text: &str, when: Validation) -> Result<Loaded, Failure> {
     let t = Instant::now();
     let layout = parse_geojson(text).map_err(Failure::Input)?;
     let parse = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    validate_layout(&layout).map_err(Failure::Input)?;
-    Ok((layout, [parse, t.elapsed().as_secs_f64()]))
+    let mut validate = 0.0;
+    if when == Validation::Now {
+        let t = Instant::now();
+        validate_layout(&layout).map_err(Failure::Input)?;
+        validate = t.elapsed().as_secs_f64();
+    }
+    Ok(Loaded {
+        layer: None,
+        layout,
+        secs: [parse, validate],
+        validated: when == Validation::Now,
+    })
 }
 
 /// The longest total perimeter (grid units) meshed: the quadtree has about six leaves per unit
@@ -340,48 +369,30 @@ pub struct Job {
 }
 
 impl Job {
-    /// Meshes a layout already read and validated (`secs`: its parse / validate seconds).
+    /// Meshes a layout read by [`load_all`]; one not validated yet is validated on a thread of
+    /// its own beside the build and the balance (the builds never panic on an invalid layout,
+    /// they describe what is there), and an invalid one is reported once both are done, as if
+    /// it had been validated first.
     pub fn run_loaded(
         &self,
         loaded: &Loaded,
         targets: &[(PathBuf, Format)],
         spinner: Option<&indicatif::ProgressBar>,
     ) -> Result<Outcome, Failure> {
-        self.run_layout(&loaded.layout, loaded.secs, targets, spinner)
-    }
-
-    pub fn run_text(
-        &self,
-        text: &str,
-        targets: &[(PathBuf, Format)],
-        spinner: Option<&indicatif::ProgressBar>,
-    ) -> Result<Outcome, Failure> {
+        let layout = &loaded.layout;
         let say = |m: &'static str| {
             if let Some(s) = spinner {
                 s.set_message(m);
             }
         };
-        say("parsing and validating");
-        let (layout, secs) = load_text(text)?;
-        self.run_layout(&layout, secs, targets, spinner)
-    }
-
-    fn run_layout(
-        &self,
-        layout: &Layout,
-        [parse, validate]: [f64; 2],
-        targets: &[(PathBuf, Format)],
-        spinner: Option<&indicatif::ProgressBar>,
-    ) -> Result<Outcome, Failure> {
-        let say = |m: &'static str| {
-            if let Some(s) = spinner {
-                s.set_message(m);
-            }
-        };
+        if !loaded.validated && check_size(layout).is_err() {
+            // An invalid layout is reported as such even when it is also too large.
+            validate_layout(layout).map_err(Failure::Input)?;
+        }
         check_size(layout)?;
         let mut p = Phases {
-            parse,
-            validate,
+            parse: loaded.secs[0],
+            validate: loaded.secs[1],
             ..Phases::default()
         };
         let timed = |slot: &mut f64, f: &mut dyn FnMut()| {
@@ -389,36 +400,62 @@ impl Job {
             f();
             *slot = t.elapsed().as_secs_f64();
         };
-        let (unbalanced, leaves, mesh): (usize, usize, Mesh) = match self.engine {
-            Engine::Linear => {
-                say("building the quadtree");
-                let mut tree = LinearTree::root(0).map_err(Failure::Internal)?;
-                timed(&mut p.build, &mut || tree = LinearTree::from_layout(layout));
-                let unbalanced = tree.len();
-                say("balancing");
-                timed(&mut p.balance, &mut || tree = tree.balance(self.balance));
-                say("meshing");
+        // Build and balance, timed: the tree and its number of leaves before balance.
+        let (mut build, mut balance) = (0.0, 0.0);
+        let mut build_tree = || -> Result<(Tree, usize), Failure> {
+            say("building the quadtree");
+            Ok(match self.engine {
+                Engine::Linear => {
+                    let mut tree = LinearTree::root(0).map_err(Failure::Internal)?;
+                    timed(&mut build, &mut || tree = LinearTree::from_layout(layout));
+                    let unbalanced = tree.len();
+                    say("balancing");
+                    timed(&mut balance, &mut || tree = tree.balance(self.balance));
+                    (Tree::Linear(tree), unbalanced)
+                }
+                Engine::Pointer => {
+                    let mut tree = PointerTree::from_points(0, &[]).map_err(Failure::Internal)?;
+                    timed(&mut build, &mut || tree = PointerTree::from_layout(layout));
+                    let unbalanced = tree.leaf_ids().len();
+                    say("balancing");
+                    timed(&mut balance, &mut || tree.balance(self.balance));
+                    (Tree::Pointer(tree), unbalanced)
+                }
+            })
+        };
+        let (built, wall) = if loaded.validated {
+            (build_tree()?, None)
+        } else {
+            let t = Instant::now();
+            let (valid, built) = rayon::join(
+                || {
+                    let t = Instant::now();
+                    let valid = validate_layout(layout);
+                    (valid, t.elapsed().as_secs_f64())
+                },
+                build_tree,
+            );
+            p.validate = valid.1;
+            valid.0.map_err(Failure::Input)?;
+            (built?, Some(t.elapsed().as_secs_f64()))
+        };
+        (p.build, p.balance) = (build, balance);
+        say("meshing");
+        let (tree, unbalanced) = built;
+        let (leaves, mesh) = match tree {
+            Tree::Linear(tree) => {
                 let mut mesh = Ok((Mesh::default(), MeshTimes::default()));
                 timed(&mut p.mesh, &mut || {
                     mesh = Mesh::from_tree_timed(layout, &tree)
                 });
                 let (mesh, times) = mesh.map_err(Failure::Internal)?;
                 p.mesh_passes = Some(times);
-                (unbalanced, tree.len(), mesh)
+                (tree.len(), mesh)
             }
-            Engine::Pointer => {
-                say("building the quadtree");
-                let mut tree = PointerTree::from_points(0, &[]).map_err(Failure::Internal)?;
-                timed(&mut p.build, &mut || {
-                    tree = PointerTree::from_layout(layout)
-                });
-                let unbalanced = tree.leaf_ids().len();
-                say("balancing");
-                timed(&mut p.balance, &mut || tree.balance(self.balance));
-                say("meshing");
+            Tree::Pointer(tree) => {
                 let mut mesh = Mesh::default();
                 timed(&mut p.mesh, &mut || mesh = tree.mesh(layout));
-                (unbalanced, tree.leaf_ids().len(), mesh)
+                (tree.leaf_ids().len(), mesh)
             }
         };
         let mut bytes = 0;
@@ -439,10 +476,30 @@ impl Job {
             leaves,
             vertices: mesh.vertices.len(),
             triangles: mesh.triangle_count(),
-            phases: p.finish(),
+            phases: p.finish(wall),
             bytes_written: bytes,
         })
     }
+
+    /// Reads a GeoJSON layout and meshes it ([`Job::run_loaded`], validating beside the build).
+    pub fn run_text(
+        &self,
+        text: &str,
+        targets: &[(PathBuf, Format)],
+        spinner: Option<&indicatif::ProgressBar>,
+    ) -> Result<Outcome, Failure> {
+        if let Some(s) = spinner {
+            s.set_message("parsing");
+        }
+        let loaded = load_text(text, Validation::BesideBuild)?;
+        self.run_loaded(&loaded, targets, spinner)
+    }
+}
+
+/// A built and balanced tree of either engine.
+enum Tree {
+    Linear(LinearTree),
+    Pointer(PointerTree),
 }
 
 /// The `bench` report (`--json` prints it as one object).
@@ -504,7 +561,16 @@ impl BenchReport {
             ("mesh", s.mesh),
             ("total", s.total),
         ] {
-            out += &format!("  {name:9} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
+            let beside = if name == "validate" && s.validate_beside {
+                "  (on its own thread, beside build and balance)"
+            } else {
+                ""
+            };
+            out += &format!(
+                "  {name:9} {:>10.4} s  {:>5.1}%{beside}\n",
+                v,
+                100.0 * v / total
+            );
             if let Some(m) = s.mesh_passes.filter(|_| name == "mesh") {
                 for (pass, v) in m.passes() {
                     out += &format!("    {pass:7} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
