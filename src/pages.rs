@@ -38,6 +38,64 @@ fn advise(start: usize, bytes: usize) {
 #[cfg(not(target_os = "linux"))]
 fn advise(_start: usize, _bytes: usize) {}
 
+/// Types for which every bit pattern is a valid value (integers, and arrays and structs of
+/// them), so that memory given back to the kernel, whatever it then reads as, still holds
+/// values.
+///
+/// # Safety
+/// Implement only for types whose fields are all of such types (padding holds no value, so it
+/// may be anything): no references, `bool`, `char`, enums or `NonZero` fields.
+#[allow(unsafe_code)]
+pub(crate) unsafe trait AnyBits: Copy {}
+
+// SAFETY: integers are valid at every bit pattern.
+#[allow(unsafe_code)]
+unsafe impl AnyBits for u8 {}
+// SAFETY: as above.
+#[allow(unsafe_code)]
+unsafe impl AnyBits for u16 {}
+// SAFETY: as above.
+#[allow(unsafe_code)]
+unsafe impl AnyBits for u32 {}
+// SAFETY: an array of such values has no other bytes.
+#[allow(unsafe_code)]
+unsafe impl<T: AnyBits, const N: usize> AnyBits for [T; N] {}
+
+/// Gives the whole huge pages of `v[..end]` back to the kernel, for a buffer of at least
+/// [`MIN_BYTES`]: a pass that has read the front of a buffer for the last time lowers the
+/// peak memory, and the freed pages serve the next fresh ones (the mesh's output, say).
+/// Those elements hold unspecified values afterwards (zeros, on Linux), to be written before
+/// they are read again; the buffer stays allocated, with its length.
+pub(crate) fn release_front<T: AnyBits>(v: &mut Vec<T>, end: usize) {
+    let bytes = std::mem::size_of_val(v.as_slice());
+    if bytes < MIN_BYTES {
+        return;
+    }
+    let end = end.min(v.len()) * std::mem::size_of::<T>();
+    give_back(v.as_mut_ptr() as usize, end);
+}
+
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+fn give_back(start: usize, bytes: usize) {
+    // Whole huge pages only: a part of one would split it (and free little).
+    const HUGE: usize = 2 << 20;
+    let first = start.next_multiple_of(HUGE);
+    let end = (start + bytes) / HUGE * HUGE;
+    if end > first {
+        // SAFETY: the range lies inside the elements of a vector borrowed mutably, so nothing
+        // else reads or writes it meanwhile. MADV_DONTNEED only changes what those bytes read
+        // as (zeros for the allocator's anonymous memory), and every bit pattern is a value of
+        // the element type (`AnyBits`). The result is ignored: refused, nothing changes.
+        unsafe {
+            libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_DONTNEED);
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn give_back(_start: usize, _bytes: usize) {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,5 +146,31 @@ mod tests {
         // Small buffers are left alone (and nothing breaks for an empty one).
         advise_huge(&mut Vec::<u8>::new());
         advise_huge(&mut vec![1u8; 100]);
+    }
+
+    #[test]
+    fn release_gives_back_the_whole_huge_pages_in_front_only() {
+        let mut v: Vec<u32> = (1..=(5u32 << 20)).collect(); // 20 MiB
+        let end = 3 << 20; // 12 MiB in
+        release_front(&mut v, end);
+        // Everything from the last huge-page boundary before `end` on is untouched.
+        let kept = (v.as_ptr() as usize + end * 4) / (2 << 20) * (2 << 20);
+        let kept = (kept - v.as_ptr() as usize) / 4;
+        assert!(v[kept..]
+            .iter()
+            .zip(kept as u32 + 1..)
+            .all(|(&x, i)| x == i));
+        #[cfg(target_os = "linux")]
+        {
+            // The huge pages wholly in front read as zeros: at least 8 MiB of them.
+            let zeros = v[..kept].iter().filter(|&&x| x == 0).count();
+            assert!(zeros >= 2 << 20, "{zeros} zeros");
+            assert!(v[..kept].iter().zip(1u32..).all(|(&x, i)| x == 0 || x == i));
+        }
+        // Small buffers, and an end past the length, change nothing.
+        let mut small = vec![7u32; 1000];
+        release_front(&mut small, 5000);
+        assert!(small.iter().all(|&x| x == 7));
+        release_front(&mut Vec::<u8>::new(), 1);
     }
 }

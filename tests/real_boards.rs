@@ -53,3 +53,19 @@ fn the_bundled_sample_is_the_same_through_both_engines() {
     assert_eq!(b.leaves(), p.leaves().as_slice());
     assert_eq!(Mesh::from_tree(&layout, &b).unwrap(), p.mesh(&layout));
 }
+
+/// The largest board (1.29 M balanced leaves): large enough that the fill gives back the pages
+/// of its inputs as it goes (per-leaf buffers over 4 MiB, several waves of 2^18 leaves), so a
+/// leaf that read what an earlier wave gave back would show here as a difference.
+#[test]
+fn the_largest_board_is_the_same_through_both_engines() {
+    let Some(path) = board("corne_cherry_fcu.geojson") else {
+        return;
+    };
+    let layout = read_layout(&path).unwrap_or_else(|e| panic!("{e}"));
+    let tree = LinearTree::from_layout(&layout).balance(Balance::Edge);
+    assert!(tree.len() > 1_100_000, "{} leaves", tree.len());
+    let mut p = PointerTree::from_layout(&layout);
+    p.balance(Balance::Edge);
+    assert_eq!(Mesh::from_tree(&layout, &tree).unwrap(), p.mesh(&layout));
+}

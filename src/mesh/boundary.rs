@@ -8,6 +8,7 @@ use rayon::prelude::*;
 
 use crate::key::{Key, MAX_LEVEL};
 use crate::layout::geom::{ring_edges, steps, Layout, Point};
+use crate::pages::AnyBits;
 use crate::slices::{gather_buckets, reset, split_slices};
 
 /// Sides of a cell, in counter-clockwise order from the bottom.
@@ -29,6 +30,11 @@ pub(crate) struct CellInfo {
     /// diagonal (NW half for a slash, NE half otherwise) is inside the feature.
     pub diag: u32,
 }
+
+// SAFETY: a key is a `u64` (its invariant is the library's, not the type's validity), the rest
+// `u32`s.
+#[allow(unsafe_code)]
+unsafe impl AnyBits for CellInfo {}
 
 impl CellInfo {
     /// The feature (0-based) and whether the upper triangle is inside, for a cut cell.

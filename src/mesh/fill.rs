@@ -18,8 +18,12 @@ use crate::mesh::{
     emit_leaf, input_sides, offsets, Ctx, LeafDomain, LeafVertices, Mesh, Sink, BORDER, CHUNK,
     FINER,
 };
-use crate::pages::advise_huge;
+use crate::pages::{advise_huge, release_front};
 use crate::slices::{reset, split_slices};
+
+/// Chunks per wave of the fill (a quarter of a million leaves): a wave's pages are given back
+/// once it is done, so the pages in flight are a megabyte or two per buffer.
+const WAVE: usize = 64;
 
 /// A leaf's owned vertices, one bit each, in the order they are numbered: SW, S-mid, W-mid,
 /// centre, and on the border of Q the SE, NW and NE corners.
@@ -306,15 +310,21 @@ impl Ctx<'_> {
     }
 
     /// The fill pass, into `mesh`'s buffers (their allocations reused where large enough).
+    ///
+    /// A leaf reads only its own and later leaves' links, flags, labels, vertex bases and
+    /// records (its E and N neighbours, and theirs, come after it in Morton order). So the fill
+    /// runs in waves of chunks, and after each gives back the pages of those buffers before the
+    /// next wave's first leaf: the output grows into memory the inputs leave, and the peak is
+    /// about the output, not the output plus everything the fill reads.
     pub(super) fn fill<const N: usize>(
-        &self,
+        &mut self,
         layout: &Layout,
-        plan: &Plan,
-        labels: &[[u32; N]],
+        plan: &mut Plan,
+        labels: &mut Vec<[u32; N]>,
         mesh: &mut Mesh,
     ) {
         let n = self.leaves.len();
-        let (vbase, totals, toff) = (&plan.vbase, &plan.totals, &plan.toff);
+        let (totals, toff) = (&plan.totals, &plan.toff);
         let (nv, nt, nb, nl) = (plan.nv, plan.nt, plan.nb, plan.nl);
         let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
         let material = |lab: u32| {
@@ -342,14 +352,19 @@ impl Ctx<'_> {
         let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
         let ls = split_slices(&mut mesh.leaf_offsets[..nl], &lens(3, 1));
         let shift = MAX_LEVEL - layout.size_log2();
-        vs.into_par_iter()
+        let mut parts: Vec<_> = vs
+            .into_iter()
             .zip(ts)
             .zip(rs)
             .zip(bs)
             .zip(bt)
             .zip(ls)
-            .enumerate()
-            .for_each(|(ci, (((((vs, ts), rs), bs), bt), ls))| {
+            .collect();
+        for (w, wave) in parts.chunks_mut(WAVE).enumerate() {
+            let (this, vbase, labs) = (&*self, &plan.vbase, &labels[..]);
+            wave.par_iter_mut().enumerate().for_each(|(j, part)| {
+                let (((((vs, ts), rs), bs), bt), ls) = part;
+                let ci = w * WAVE + j;
                 let mut out = Out {
                     vs,
                     ts,
@@ -361,18 +376,18 @@ impl Ctx<'_> {
                     nb: 0,
                 };
                 let first = ci * CHUNK;
-                let mut c = self.cell_cursor(first);
+                let mut c = this.cell_cursor(first);
                 let mut leaf = 0;
                 let end = (first + CHUNK).min(n);
-                for (i, label) in (first..end).zip(&labels[first..end]) {
-                    let cell = self.cell(i, &mut c);
+                for (i, label) in (first..end).zip(&labs[first..end]) {
+                    let cell = this.cell(i, &mut c);
                     let before = out.nt;
                     if N == 1 {
-                        self.fill_leaf::<false>(
+                        this.fill_leaf::<false>(
                             i, cell, vbase, label[0], &material, shift, &mut out,
                         );
                     } else {
-                        self.fill_leaf::<true>(
+                        this.fill_leaf::<true>(
                             i, cell, vbase, label[0], &material, shift, &mut out,
                         );
                     }
@@ -382,6 +397,17 @@ impl Ctx<'_> {
                     }
                 }
             });
+            let next = (w + 1) * WAVE * CHUNK;
+            if next < n {
+                let cells_read = self.cell_cursor(next);
+                release_front(&mut self.cells, cells_read);
+                release_front(&mut self.east, next);
+                release_front(&mut self.north, next);
+                release_front(&mut self.flags, next);
+                release_front(&mut plan.vbase, next);
+                release_front(labels, next);
+            }
+        }
     }
 
     /// The bit of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the

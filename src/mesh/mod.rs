@@ -106,8 +106,9 @@ impl<'a> Records<'a> {
 /// Everything the passes share.
 struct Ctx<'a> {
     leaves: &'a [Key],
-    /// The features' boundary records.
-    copper: Records<'a>,
+    /// The features' boundary records (owned, so that the fill can give back the pages it has
+    /// read for the last time; see [`Ctx::copper`]).
+    cells: Vec<CellInfo>,
     /// The mesh domain's, if the layout has one.
     domain: Option<Records<'a>>,
     /// Leaf holding the cell east of / north of the leaf's SW corner, or NONE at the border.
@@ -143,11 +144,19 @@ impl Ctx<'_> {
     /// The features' boundary record of leaf `i`, advancing the merge cursor `c`.
     #[inline]
     fn cell<'c>(&'c self, i: usize, c: &mut usize) -> Option<&'c CellInfo> {
-        self.copper.at(self.leaves[i], c)
+        self.copper().at(self.leaves[i], c)
     }
 
     fn cell_cursor(&self, first_leaf: usize) -> usize {
-        self.copper.cursor(self.leaves[first_leaf])
+        self.copper().cursor(self.leaves[first_leaf])
+    }
+
+    /// The features' boundary records.
+    fn copper(&self) -> Records<'_> {
+        Records {
+            cells: &self.cells,
+            containing: false,
+        }
     }
 }
 
@@ -246,10 +255,7 @@ impl Mesh {
         lap(&mut times.links);
         let mut ctx = Ctx {
             leaves,
-            copper: Records {
-                cells: &cells,
-                containing: false,
-            },
+            cells,
             domain: dom_layout.is_some().then_some(Records {
                 cells: &dcells,
                 containing: true,
@@ -268,11 +274,12 @@ impl Mesh {
         let plan = match ctx.domain {
             None => {
                 // The count pass runs in the labels walk.
-                let totals = ctx.labels::<1, true>([ctx.copper], &mut scratch.labels1, &mut vbase);
+                let totals =
+                    ctx.labels::<1, true>([ctx.copper()], &mut scratch.labels1, &mut vbase);
                 lap(&mut times.labels);
-                let plan = ctx.plan_from(vbase, totals)?;
+                let mut plan = ctx.plan_from(vbase, totals)?;
                 lap(&mut times.counts);
-                ctx.fill(layout, &plan, &scratch.labels1, out);
+                ctx.fill(layout, &mut plan, &mut scratch.labels1, out);
                 plan
             }
             Some(recs) => {
@@ -280,7 +287,7 @@ impl Mesh {
                 // corrects the counts where it changes them, and the vertices of the chunks
                 // near its boundary are numbered again.
                 let mut totals =
-                    ctx.labels::<2, true>([ctx.copper, recs], &mut scratch.labels2, &mut vbase);
+                    ctx.labels::<2, true>([ctx.copper(), recs], &mut scratch.labels2, &mut vbase);
                 lap(&mut times.labels);
                 ctx.domain_sides(recs, &scratch.labels2, &mut scratch.dsides);
                 let (mut dleaf, mut vused) = (
@@ -292,9 +299,9 @@ impl Mesh {
                 (ctx.dleaf, ctx.vused) = (dleaf, vused);
                 lap(&mut times.domain);
                 ctx.number_vertices(&mut vbase, &mut totals, &touched);
-                let plan = ctx.plan_from(vbase, totals)?;
+                let mut plan = ctx.plan_from(vbase, totals)?;
                 lap(&mut times.counts);
-                ctx.fill(layout, &plan, &scratch.labels2, out);
+                ctx.fill(layout, &mut plan, &mut scratch.labels2, out);
                 plan
             }
         };
@@ -308,7 +315,7 @@ impl Mesh {
             north: ctx.north,
             flags: ctx.flags,
         };
-        (scratch.cells, scratch.dcells) = (cells, dcells);
+        (scratch.cells, scratch.dcells) = (ctx.cells, dcells);
         Ok(times)
     }
 }
