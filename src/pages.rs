@@ -2,6 +2,9 @@
 //! megabytes spends much of its time in page faults, one per 4 KiB page; on Linux, where
 //! transparent huge pages are usually enabled on request only (`madvise`), asking for them
 //! makes it one fault per 2 MiB. (docs/BENCHMARKS.md: a fifth of the 1e7 board's pipeline.)
+//! And a pass that is done with the front of a large buffer gives those pages back
+//! ([`release_front`]), so that the next fresh pages come from them instead of raising the
+//! peak memory.
 
 /// Buffers smaller than this keep the allocator's pages: at most one aligned huge page fits in
 /// them.
@@ -15,28 +18,8 @@ pub(crate) fn advise_huge<T>(v: &mut Vec<T>) {
     if bytes < MIN_BYTES {
         return;
     }
-    advise(v.as_mut_ptr() as usize, bytes);
+    advise(v.as_mut_ptr() as usize, bytes, Advice::HugePages);
 }
-
-#[cfg(target_os = "linux")]
-#[allow(unsafe_code)]
-fn advise(start: usize, bytes: usize) {
-    // madvise takes whole pages: the ones wholly inside the allocation.
-    const PAGE: usize = 4096;
-    let first = start.next_multiple_of(PAGE);
-    let end = (start + bytes) / PAGE * PAGE;
-    if end > first {
-        // SAFETY: MADV_HUGEPAGE changes neither the contents nor the mapping of the range, only
-        // how the kernel backs its pages, and the range lies inside an allocation `v` owns.
-        // Its result is ignored: refused advice leaves the buffer on small pages.
-        unsafe {
-            libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
-        }
-    }
-}
-
-#[cfg(not(target_os = "linux"))]
-fn advise(_start: usize, _bytes: usize) {}
 
 /// Types for which every bit pattern is a valid value (integers, and arrays and structs of
 /// them), so that memory given back to the kernel, whatever it then reads as, still holds
@@ -72,29 +55,45 @@ pub(crate) fn release_front<T: AnyBits>(v: &mut Vec<T>, end: usize) {
         return;
     }
     let end = end.min(v.len()) * std::mem::size_of::<T>();
-    give_back(v.as_mut_ptr() as usize, end);
+    advise(v.as_mut_ptr() as usize, end, Advice::GiveBack);
 }
 
+/// What [`advise`] asks of the kernel.
+#[derive(Clone, Copy)]
+enum Advice {
+    /// Back the range with huge pages where it is touched next (`MADV_HUGEPAGE`).
+    HugePages,
+    /// Take back the range's pages (`MADV_DONTNEED`): only for elements of an [`AnyBits`]
+    /// type in a vector borrowed mutably.
+    GiveBack,
+}
+
+/// `madvise` on the pages wholly inside `start..start + bytes`: 4 KiB pages for the huge-page
+/// advice, huge pages for giving back (part of one would split it, and free little).
 #[cfg(target_os = "linux")]
 #[allow(unsafe_code)]
-fn give_back(start: usize, bytes: usize) {
-    // Whole huge pages only: a part of one would split it (and free little).
-    const HUGE: usize = 2 << 20;
-    let first = start.next_multiple_of(HUGE);
-    let end = (start + bytes) / HUGE * HUGE;
+fn advise(start: usize, bytes: usize, advice: Advice) {
+    let (page, flag) = match advice {
+        Advice::HugePages => (4096, libc::MADV_HUGEPAGE),
+        Advice::GiveBack => (2 << 20, libc::MADV_DONTNEED),
+    };
+    let first = start.next_multiple_of(page);
+    let end = (start + bytes) / page * page;
     if end > first {
-        // SAFETY: the range lies inside the elements of a vector borrowed mutably, so nothing
-        // else reads or writes it meanwhile. MADV_DONTNEED only changes what those bytes read
-        // as (zeros for the allocator's anonymous memory), and every bit pattern is a value of
-        // the element type (`AnyBits`). The result is ignored: refused, nothing changes.
+        // SAFETY: the range lies inside a vector's allocation borrowed mutably, so nothing
+        // else reads or writes it meanwhile. MADV_HUGEPAGE changes neither the contents nor
+        // the mapping, only how the kernel backs the pages; MADV_DONTNEED only what the bytes
+        // read as (zeros for the allocator's anonymous memory), and it is asked only for
+        // elements of which every bit pattern is a value (`AnyBits`). The result is ignored:
+        // refused advice changes nothing.
         unsafe {
-            libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_DONTNEED);
+            libc::madvise(first as *mut libc::c_void, end - first, flag);
         }
     }
 }
 
 #[cfg(not(target_os = "linux"))]
-fn give_back(_start: usize, _bytes: usize) {}
+fn advise(_start: usize, _bytes: usize, _advice: Advice) {}
 
 #[cfg(test)]
 mod tests {
