@@ -25,6 +25,21 @@ pub(crate) fn reset<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
     }
 }
 
+/// `v` as `n` elements of unspecified value, for a pass that writes every element before it
+/// reads any: if `v`'s allocation is too small, a fresh one of `n` copies of `zero` (a value
+/// of all-zero bytes, so that they are the allocator's zeroed pages, not touched yet: the
+/// pass's writes are their first touch), advised onto huge pages; else the allocation it
+/// has, the old contents left as they are (no pass over them).
+pub(crate) fn for_overwrite<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
+    if v.capacity() < n {
+        *v = vec![zero; n];
+        advise_huge(v);
+    } else {
+        v.truncate(n);
+        v.resize(n, zero);
+    }
+}
+
 /// What `each` hands out for every item, item after item, into `out` (in the allocation it
 /// has where that is large enough): each item counts its elements, then writes them into its
 /// own slice (both in parallel, so the order does not depend on the threads). `blank` only

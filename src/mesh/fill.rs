@@ -18,8 +18,8 @@ use crate::mesh::{
     emit_leaf, input_sides, offsets, Ctx, LeafDomain, LeafVertices, Mesh, Sink, BORDER, CHUNK,
     FINER,
 };
-use crate::pages::{advise_huge, release_front};
-use crate::slices::{reset, split_slices};
+use crate::pages::release_front;
+use crate::slices::{for_overwrite, split_slices};
 
 /// Chunks per wave of the fill (a quarter of a million leaves): a wave's pages are given back
 /// once it is done, so the pages in flight are a megabyte or two per buffer.
@@ -335,12 +335,12 @@ impl Ctx<'_> {
             }
         };
         mesh.size_log2 = layout.size_log2();
-        sized(&mut mesh.vertices, nv);
-        sized(&mut mesh.triangles, 3 * nt);
-        sized(&mut mesh.regions, nt);
-        sized(&mut mesh.boundary_edges, 2 * nb);
-        sized(&mut mesh.boundary_tags, nb);
-        sized(&mut mesh.leaf_offsets, nl + 1);
+        for_overwrite(&mut mesh.vertices, nv, [0; 2]);
+        for_overwrite(&mut mesh.triangles, 3 * nt, 0);
+        for_overwrite(&mut mesh.regions, nt, 0);
+        for_overwrite(&mut mesh.boundary_edges, 2 * nb, 0);
+        for_overwrite(&mut mesh.boundary_tags, nb, 0);
+        for_overwrite(&mut mesh.leaf_offsets, nl + 1, 0);
         mesh.leaf_offsets[nl] = nt as u32;
         let lens = |t: usize, scale: usize| -> Vec<usize> {
             totals.iter().map(|x| x[t] as usize * scale).collect()
@@ -533,18 +533,6 @@ impl Ctx<'_> {
         );
         let dom = self.domain.and_then(|_| self.leaf_domain(i));
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
-    }
-}
-
-/// `v` as `n` default values: zeroed pages fresh from the allocator if its allocation is too
-/// small (so no page is touched twice), else the allocation it has.
-fn sized<T: Copy + Default + Send + Sync>(v: &mut Vec<T>, n: usize) {
-    if v.capacity() < n {
-        // Zeroed by the kernel, not yet touched: the advice still applies to every page.
-        *v = vec![T::default(); n];
-        advise_huge(v);
-    } else {
-        reset(v, n, T::default());
     }
 }
 

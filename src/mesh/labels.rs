@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
 use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
-use crate::slices::reset;
+use crate::slices::for_overwrite;
 use crate::tree::gallop;
 
 /// A chunk's placeholders: per placeholder, the earlier leaf that pushes and the piece it pushes.
@@ -35,10 +35,11 @@ impl Ctx<'_> {
     ) -> Vec<[u32; 4]> {
         const PLACEHOLDER: u32 = 1 << 31;
         let n = self.leaves.len();
-        reset(lab, n, [0u32; N]);
+        // The walk writes every label, and with COUNT every vertex base, before reading it.
+        for_overwrite(lab, n, [0; N]);
         // Per chunk, its slice of the vertex bases (empty slices when not counting).
         let vbs: Vec<&mut [u32]> = if COUNT {
-            reset(vbase, n, 0);
+            for_overwrite(vbase, n, 0);
             vbase.chunks_mut(CHUNK).collect()
         } else {
             (0..n.div_ceil(CHUNK)).map(|_| Default::default()).collect()

@@ -12,7 +12,7 @@ use crate::error::Error;
 use crate::key::{Dir, Key};
 use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::{BORDER, CHUNK, FINER, NONE};
-use crate::slices::reset;
+use crate::slices::{for_overwrite, reset};
 use crate::tree::gallop;
 
 /// What the links pass finds, per leaf.
@@ -31,9 +31,9 @@ pub(super) struct Links {
 pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     let n = leaves.len();
     let Links { east, north, flags } = into;
-    // A link stays NONE where the walk finds no neighbour (the border of Q); flags are ORed.
-    reset(east, n, NONE);
-    reset(north, n, NONE);
+    // The walk writes every link (NONE at the border of Q); flags are ORed.
+    for_overwrite(east, n, 0);
+    for_overwrite(north, n, 0);
     reset(flags, n, 0);
     let walked: Vec<(bool, Vec<(u32, u8)>)> = east
         .par_chunks_mut(CHUNK)
@@ -51,6 +51,7 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                 let l = k.level();
                 // The ancestors shared with the previous leaf keep their links.
                 for (d, link) in [(Dir::E, &mut es[j]), (Dir::N, &mut ns[j])] {
+                    *link = NONE;
                     if let Some(nb) = k.neighbour(d) {
                         let cell = nb.first_cell();
                         // East of a west child is its sibling, where the next leaf starts.
