@@ -18,8 +18,8 @@ use crate::tree::{Balance, LinearTree};
 
 /// The longest total perimeter (grid units, as [`Layout::perimeter_steps`] counts it) that
 /// [`Mesher::check_size`] lets through: the quadtree has about six leaves per unit of perimeter
-/// and the pipeline needs about 100 bytes per leaf, so this is about 24 GB. The command line
-/// uses the same limit.
+/// and the pipeline needs about 80 bytes per leaf at its peak, so this is about 19 GB. The
+/// command line uses the same limit.
 pub const MAX_PERIMETER: u64 = 40_000_000;
 
 /// Which threads a [`Mesher`] works on.

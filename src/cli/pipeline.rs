@@ -10,7 +10,7 @@ use serde::Serialize;
 use mortonmesh::pointer::PointerTree;
 use mortonmesh::{
     import_kicad, parse_geojson, parse_grid, validate_layout, write_mesh_file, Balance, Error,
-    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh, MeshTimes,
+    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh, MeshTimes, MAX_PERIMETER,
 };
 
 /// Which quadtree does the work.
@@ -328,10 +328,6 @@ fn load_text(text: &str, when: Validation) -> Result<Loaded, Failure> {
         validated: when == Validation::Now,
     })
 }
-
-/// The longest total perimeter (grid units) meshed: the quadtree has about six leaves per unit
-/// of perimeter and the pipeline about 100 bytes per leaf, so this is about 24 GB.
-pub const MAX_PERIMETER: u64 = 40_000_000;
 
 /// Refuses layouts whose quadtree would exhaust memory, before building anything.
 pub fn check_size(layout: &Layout) -> Result<(), Failure> {
