@@ -128,3 +128,87 @@ fn large_board_parallel_paths_match_pointer() {
     p.balance(Balance::Edge);
     assert_eq!(a.0.leaves(), p.leaves().as_slice());
 }
+
+/// Octilinear rings that break the geometric rules as often as not: rectangles and diamonds
+/// anywhere (overlapping, touching, nested), bow-ties (self-crossing), all inside Q.
+fn arb_wild_ring(u: i64) -> impl Strategy<Value = Vec<[i64; 2]>> {
+    let corner = (0..u, 0..u);
+    prop_oneof![
+        (corner.clone(), 1..u, 1..u).prop_map(move |((x, y), w, h)| {
+            let (x1, y1) = ((x + w).min(u), (y + h).min(u));
+            let x = x.min(x1 - 1);
+            let y = y.min(y1 - 1);
+            vec![[x, y], [x1, y], [x1, y1], [x, y1]]
+        }),
+        (corner.clone(), 1..u / 2).prop_map(move |((x, y), r)| {
+            let r = r.min(x).min(y).min(u - x).min(u - y).max(1);
+            let (x, y) = (x.clamp(r, u - r), y.clamp(r, u - r));
+            vec![[x, y - r], [x + r, y], [x, y + r], [x - r, y]]
+        }),
+        (corner, 1..u).prop_map(move |((x, y), s)| {
+            let s = s.min(u - x).min(u - y).max(1);
+            let (x, y) = (x.min(u - s), y.min(u - s));
+            vec![[x, y], [x + s, y + s], [x + s, y], [x, y + s]]
+        }),
+    ]
+}
+
+/// A layout of such rings at some size, with a domain of one such ring or none; `None` where
+/// a ring came out degenerate (refused before any build, so of no interest here).
+fn arb_wild_layout() -> impl Strategy<Value = Option<Layout>> {
+    (3u32..8).prop_flat_map(|d| {
+        let u = 1i64 << d;
+        let rings = prop::collection::vec(prop::collection::vec(arb_wild_ring(u), 1..3), 1..5);
+        (rings, prop::option::of(arb_wild_ring(u))).prop_map(move |(rings, domain)| {
+            let features = rings
+                .into_iter()
+                .enumerate()
+                .map(|(i, rs)| mortonmesh::Feature {
+                    name: format!("f{i}"),
+                    material: 1,
+                    polygons: rs
+                        .into_iter()
+                        .map(|r| mortonmesh::Polygon::new(r, vec![]))
+                        .collect(),
+                })
+                .collect();
+            let layout = Layout::new(d, features).ok()?;
+            match domain {
+                Some(r) => layout
+                    .with_domain(vec![mortonmesh::Polygon::new(r, vec![])])
+                    .ok(),
+                None => Some(layout),
+            }
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// The builds and the balance never panic on a layout that breaks the geometric rules
+    /// (they describe what is there): the pipeline validates beside them and relies on it.
+    /// What the validation refuses, the whole pipeline refuses with the same error; what it
+    /// accepts meshes validly.
+    #[test]
+    fn invalid_layouts_build_and_balance_without_panicking(layout in arb_wild_layout()) {
+        let Some(layout) = layout else { return Ok(()) };
+        let lin = LinearTree::from_layout(&layout);
+        let ptr = PointerTree::from_layout(&layout);
+        let pl = ptr.leaves();
+        prop_assert_eq!(lin.leaves(), pl.as_slice());
+        let _ = lin.balance(Balance::Edge);
+        let mut pb = ptr.clone();
+        pb.balance(Balance::Edge);
+        let valid = mortonmesh::validate_layout(&layout);
+        let mut text = Vec::new();
+        mortonmesh::write_geojson(&layout, &mut text).unwrap();
+        let text = String::from_utf8(text).unwrap();
+        let mut mesher = mortonmesh::Mesher::default();
+        match (valid, mesher.mesh_geojson(&text)) {
+            (Err(e), Err(m)) => prop_assert_eq!(mortonmesh::MesherError::Input(e), m),
+            (Ok(()), Ok((l, mesh))) => prop_assert!(mesh.validate(&l).is_ok()),
+            (v, m) => prop_assert!(false, "validation {:?} but pipeline {:?}", v, m.map(|_| ())),
+        }
+    }
+}
