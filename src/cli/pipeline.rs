@@ -391,66 +391,29 @@ impl Job {
             validate: loaded.secs[1],
             ..Phases::default()
         };
-        let timed = |slot: &mut f64, f: &mut dyn FnMut()| {
-            let t = Instant::now();
-            f();
-            *slot = t.elapsed().as_secs_f64();
-        };
-        // Build and balance, timed: the tree and its number of leaves before balance.
-        let (mut build, mut balance) = (0.0, 0.0);
-        let mut build_tree = || -> Result<(Tree, usize), Failure> {
-            say("building the quadtree");
-            Ok(match self.engine {
-                Engine::Linear => {
-                    let mut tree = LinearTree::root(0).map_err(Failure::Internal)?;
-                    timed(&mut build, &mut || tree = LinearTree::from_layout(layout));
-                    let unbalanced = tree.len();
-                    say("balancing");
-                    timed(&mut balance, &mut || tree = tree.balance(self.balance));
-                    (Tree::Linear(tree), unbalanced)
-                }
-                Engine::Pointer => {
-                    let mut tree = PointerTree::from_points(0, &[]).map_err(Failure::Internal)?;
-                    timed(&mut build, &mut || tree = PointerTree::from_layout(layout));
-                    let unbalanced = tree.leaf_ids().len();
-                    say("balancing");
-                    timed(&mut balance, &mut || tree.balance(self.balance));
-                    (Tree::Pointer(tree), unbalanced)
-                }
-            })
-        };
-        let (built, wall) = if loaded.validated {
-            (build_tree()?, None)
+        let make_tree = || self.build_tree(layout, &say);
+        let ((tree, unbalanced, [build, balance]), wall) = if loaded.validated {
+            (make_tree(), None)
         } else {
             let t = Instant::now();
-            let (valid, built) = rayon::join(
-                || {
-                    let t = Instant::now();
-                    let valid = validate_layout(layout);
-                    (valid, t.elapsed().as_secs_f64())
-                },
-                build_tree,
-            );
-            p.validate = valid.1;
-            valid.0.map_err(Failure::Input)?;
-            (built?, Some(t.elapsed().as_secs_f64()))
+            let ((valid, secs), built) =
+                rayon::join(|| timed(|| validate_layout(layout)), make_tree);
+            p.validate = secs;
+            valid.map_err(Failure::Input)?;
+            (built, Some(t.elapsed().as_secs_f64()))
         };
         (p.build, p.balance) = (build, balance);
         say("meshing");
-        let (tree, unbalanced) = built;
         let (leaves, mesh) = match tree {
             Tree::Linear(tree) => {
-                let mut mesh = Ok((Mesh::default(), MeshTimes::default()));
-                timed(&mut p.mesh, &mut || {
-                    mesh = Mesh::from_tree_timed(layout, &tree)
-                });
+                let (mesh, secs) = timed(|| Mesh::from_tree_timed(layout, &tree));
                 let (mesh, times) = mesh.map_err(Failure::Internal)?;
-                p.mesh_passes = Some(times);
+                (p.mesh, p.mesh_passes) = (secs, Some(times));
                 (tree.len(), mesh)
             }
             Tree::Pointer(tree) => {
-                let mut mesh = Mesh::default();
-                timed(&mut p.mesh, &mut || mesh = tree.mesh(layout));
+                let (mesh, secs) = timed(|| tree.mesh(layout));
+                p.mesh = secs;
                 (tree.leaf_ids().len(), mesh)
             }
         };
@@ -477,6 +440,32 @@ impl Job {
         })
     }
 
+    /// The layout's tree, built and balanced with this job's engine and balance; its number of
+    /// leaves before the balance, and the seconds of build and balance.
+    fn build_tree(
+        &self,
+        layout: &Layout,
+        say: &(impl Fn(&'static str) + Sync),
+    ) -> (Tree, usize, [f64; 2]) {
+        say("building the quadtree");
+        match self.engine {
+            Engine::Linear => {
+                let (tree, build) = timed(|| LinearTree::from_layout(layout));
+                let unbalanced = tree.len();
+                say("balancing");
+                let (tree, balance) = timed(|| tree.balance(self.balance));
+                (Tree::Linear(tree), unbalanced, [build, balance])
+            }
+            Engine::Pointer => {
+                let (mut tree, build) = timed(|| PointerTree::from_layout(layout));
+                let unbalanced = tree.leaf_ids().len();
+                say("balancing");
+                let ((), balance) = timed(|| tree.balance(self.balance));
+                (Tree::Pointer(tree), unbalanced, [build, balance])
+            }
+        }
+    }
+
     /// Reads a GeoJSON layout and meshes it ([`Job::run_loaded`], validating beside the build).
     pub fn run_text(
         &self,
@@ -490,6 +479,13 @@ impl Job {
         let loaded = load_text(text, Validation::BesideBuild)?;
         self.run_loaded(&loaded, targets, spinner)
     }
+}
+
+/// `f`'s result and how many seconds it took.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let r = f();
+    (r, t.elapsed().as_secs_f64())
 }
 
 /// A built and balanced tree of either engine.
