@@ -1,6 +1,6 @@
 //! Morton keys: every bit trick of the crate lives here.
 //!
-//! A [`Key`] names one quadrant of Q = [0,U]² by its lower-left corner and its level. The
+//! A [`Key`] names one quadrant of Q = \[0,U\]² by its lower-left corner and its level. The
 //! corner is stored at the finest resolution the type supports, [`MAX_LEVEL`], so that keys of
 //! every level share one coordinate system (as in p4est): a quadrant at level `l` has side
 //! `1 << (MAX_LEVEL - l)` key units, whatever U is.

@@ -281,7 +281,7 @@ impl Mesher {
     }
 
     /// [`Mesher::mesh_geojson`] on UTF-8 bytes; bytes that are not UTF-8 are an
-    /// [`InputErrorKind::NotUtf8`](crate::InputErrorKind::NotUtf8) error (with the offset of
+    /// [`InputErrorKind::NotUtf8`] error (with the offset of
     /// the first bad byte), as the command line reports such a file.
     pub fn mesh_geojson_bytes(&mut self, bytes: &[u8]) -> Result<(Layout, Mesh), MesherError> {
         let text = utf8(bytes)?;
@@ -290,9 +290,9 @@ impl Mesher {
 
     /// Reads and validates a GeoJSON layout file as the command line does: errors name the
     /// file (`FILE: message`); a file that cannot be read is an
-    /// [`InputErrorKind::Io`](crate::InputErrorKind::Io) error with the command line's
+    /// [`InputErrorKind::Io`] error with the command line's
     /// `cannot read: ...` message, one that is not UTF-8 an
-    /// [`InputErrorKind::NotUtf8`](crate::InputErrorKind::NotUtf8) error.
+    /// [`InputErrorKind::NotUtf8`] error.
     pub fn read_file(&mut self, path: &Path) -> Result<Layout, MesherError> {
         self.read_parsed(path, parse_layout)
     }

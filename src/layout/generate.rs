@@ -1,6 +1,6 @@
 //! A deterministic generator of circuit-board-like layouts, for tests, examples and benchmarks.
 //!
-//! [`board`] fills Q = [0,U]² with rectangular pads (some with 45° chamfered corners),
+//! [`board`] fills Q = \[0,U\]² with rectangular pads (some with 45° chamfered corners),
 //! octagonal vias, traces (octilinear paths with 45° and 90° bends, outlined as simple
 //! polygons), buses of parallel traces, and a few large copper pours with many holes, some
 //! holding a pad or via as an island. Every result is a valid input in the sense of the

@@ -1,4 +1,4 @@
-//! The input geometry: octilinear polygons with holes on the integer grid of Q = [0,U]².
+//! The input geometry: octilinear polygons with holes on the integer grid of Q = \[0,U\]².
 
 use crate::error::Error;
 use crate::key::MAX_LEVEL;

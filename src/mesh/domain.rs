@@ -26,7 +26,7 @@ use crate::tree::gallop;
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
 
-/// Bit of [`Ctx::dsides`]: the domain's boundary cuts the leaf (a unit cell) ...
+/// Bit of the bytes of [`Ctx::domain_sides`]: the domain's boundary cuts the leaf (a unit cell) ...
 const CUT: u8 = 16;
 /// ... along its SW–NE diagonal.
 const SLASH: u8 = 32;
