@@ -104,7 +104,8 @@ impl Phases {
     /// Sets the total from the phases; `tree`: the wall clock of validation, build and
     /// balance when the validation ran beside the other two.
     fn finish(mut self, tree: Option<f64>) -> Phases {
-        self.validate_beside = tree.is_some();
+        // On one thread the two sides of the join run one after the other.
+        self.validate_beside = tree.is_some() && rayon::current_num_threads() > 1;
         let tree = tree.unwrap_or(self.validate + self.build + self.balance);
         self.total = self.parse + tree + self.mesh;
         self
