@@ -144,40 +144,22 @@ fn parents_with_masks(keys: &[Key], kind: Balance) -> (Vec<Key>, Vec<u8>) {
     if keys.len() < PAR_MIN {
         return chunk(keys);
     }
-    let mut parts: Vec<(Vec<Key>, Vec<u8>)> = keys.par_chunks(PAR_MIN).map(chunk).collect();
-    // A parent cut by a chunk border (its children are at most four, a chunk is longer) is
-    // the last of one part and the first of the next: its mask goes to the earlier one.
-    let mut skip = vec![0usize; parts.len()];
-    for i in 1..parts.len() {
-        let (before, after) = parts.split_at_mut(i);
-        let ((pa, ma), (pb, mb)) = (&mut before[i - 1], &after[0]);
-        if let (Some(a), Some(b), Some(lm), Some(&fm)) =
-            (pa.last(), pb.first(), ma.last_mut(), mb.first())
-        {
-            if a == b {
-                *lm |= fm;
-                skip[i] = 1;
+    let parts: Vec<(Vec<Key>, Vec<u8>)> = keys.par_chunks(PAR_MIN).map(chunk).collect();
+    let mut ps = Vec::with_capacity(keys.len() / 2 + 1);
+    let mut masks: Vec<u8> = Vec::with_capacity(keys.len() / 2 + 1);
+    for (p, m) in parts {
+        let skip = match (ps.last(), p.first()) {
+            (Some(a), Some(b)) if a == b => {
+                if let (Some(lm), Some(&fm)) = (masks.last_mut(), m.first()) {
+                    *lm |= fm;
+                }
+                1
             }
-        }
+            _ => 0,
+        };
+        ps.extend_from_slice(&p[skip..]);
+        masks.extend_from_slice(&m[skip..]);
     }
-    // Then every part is copied into its own slice of the result, in parallel.
-    let lens: Vec<usize> = parts
-        .iter()
-        .zip(&skip)
-        .map(|(p, s)| p.0.len() - s)
-        .collect();
-    let total = lens.iter().sum();
-    let (mut ps, mut masks) = (Vec::new(), Vec::new());
-    reset(&mut ps, total, Key::ROOT);
-    reset(&mut masks, total, 0u8);
-    split_slices(&mut ps, &lens)
-        .into_par_iter()
-        .zip(split_slices(&mut masks, &lens))
-        .zip(parts.par_iter().zip(&skip))
-        .for_each(|((po, mo), ((p, m), &s))| {
-            po.copy_from_slice(&p[s..]);
-            mo.copy_from_slice(&m[s..]);
-        });
     (ps, masks)
 }
 
