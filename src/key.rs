@@ -126,6 +126,11 @@ impl Dir {
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct Key(u64);
 
+// SAFETY: a key is one `u64`. (A given-back key reads as some other key, or none a tree
+// holds: it is written again before it is read.)
+#[allow(unsafe_code)]
+unsafe impl crate::pages::AnyBits for Key {}
+
 /// Spreads the low 32 bits of `v` to the even bit positions of a `u64`.
 #[inline]
 pub(crate) const fn dilate(v: u32) -> u64 {

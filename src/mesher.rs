@@ -18,7 +18,7 @@ use crate::tree::{Balance, LinearTree};
 
 /// The longest total perimeter (grid units, as [`Layout::perimeter_steps`] counts it) that
 /// [`Mesher::check_size`] lets through: the quadtree has about six leaves per unit of perimeter
-/// and the pipeline needs about 80 bytes per leaf at its peak, so this is about 19 GB. The
+/// and the pipeline needs about 70 bytes per leaf at its peak, so this is about 17 GB. The
 /// command line uses the same limit.
 pub const MAX_PERIMETER: u64 = 40_000_000;
 
@@ -213,13 +213,13 @@ impl Mesher {
                 let built = LinearTree::from_layout(layout);
                 built.balance_into(balance, buffer).0
             });
-            let result = valid.and_then(|()| {
-                Mesh::from_tree_in(layout, &tree, &mut s.mesh, mesh)
-                    .map(|_| ())
-                    .map_err(E::from)
-            });
-            s.balanced = tree.into_leaves();
-            result
+            if let Err(e) = valid {
+                s.balanced = tree.into_leaves();
+                return Err(e);
+            }
+            let (result, leaves) = Mesh::from_owned_tree_in(layout, tree, &mut s.mesh, mesh);
+            s.balanced = leaves;
+            result.map(|_| ()).map_err(E::from)
         });
         self.scratch = s;
         result

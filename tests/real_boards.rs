@@ -56,7 +56,8 @@ fn the_bundled_sample_is_the_same_through_both_engines() {
 
 /// The largest board (1.29 M balanced leaves): large enough that the fill gives back the pages
 /// of its inputs as it goes (per-leaf buffers over 4 MiB, several waves of 2^18 leaves), so a
-/// leaf that read what an earlier wave gave back would show here as a difference.
+/// leaf that read what an earlier wave gave back would show here as a difference. A tree
+/// handed over gives back its leaves too.
 #[test]
 fn the_largest_board_is_the_same_through_both_engines() {
     let Some(path) = board("corne_cherry_fcu.geojson") else {
@@ -67,5 +68,8 @@ fn the_largest_board_is_the_same_through_both_engines() {
     assert!(tree.len() > 1_100_000, "{} leaves", tree.len());
     let mut p = PointerTree::from_layout(&layout);
     p.balance(Balance::Edge);
-    assert_eq!(Mesh::from_tree(&layout, &tree).unwrap(), p.mesh(&layout));
+    let mesh = Mesh::from_tree(&layout, &tree).unwrap();
+    assert_eq!(mesh, p.mesh(&layout));
+    let (owned, _) = Mesh::from_owned_tree_timed(&layout, tree).unwrap();
+    assert!(owned == mesh, "a tree handed over meshes differently");
 }

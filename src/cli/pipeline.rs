@@ -407,10 +407,11 @@ impl Job {
         say("meshing");
         let (leaves, mesh) = match tree {
             Tree::Linear(tree) => {
-                let (mesh, secs) = timed(|| Mesh::from_tree_timed(layout, &tree));
+                let n = tree.len();
+                let (mesh, secs) = timed(|| Mesh::from_owned_tree_timed(layout, tree));
                 let (mesh, times) = mesh.map_err(Failure::Internal)?;
                 (p.mesh, p.mesh_passes) = (secs, Some(times));
-                (tree.len(), mesh)
+                (n, mesh)
             }
             Tree::Pointer(tree) => {
                 let (mesh, secs) = timed(|| tree.mesh(layout));

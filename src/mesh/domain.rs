@@ -176,7 +176,7 @@ impl Ctx<'_> {
                 let across = |d: Dir, next: &[u32]| {
                     let m = first
                         .neighbour(d)
-                        .map(|c| gallop(self.leaves, j as usize, c));
+                        .map(|c| gallop(&self.leaves, j as usize, c));
                     let other = m
                         .filter(|&m| self.leaves[m].level() > k.level())
                         .and_then(|m| next.get(m).copied())

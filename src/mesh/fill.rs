@@ -8,6 +8,8 @@
 //! regions and boundary edges into its slices. Indices of vertices owned by a neighbour come
 //! from that neighbour's slice base and the vertex's rank among the neighbour's (no searching).
 
+use std::borrow::Cow;
+
 use rayon::prelude::*;
 
 use crate::error::Error;
@@ -311,11 +313,12 @@ impl Ctx<'_> {
 
     /// The fill pass, into `mesh`'s buffers (their allocations reused where large enough).
     ///
-    /// A leaf reads only its own and later leaves' links, flags, labels, vertex bases and
-    /// records (its E and N neighbours, and theirs, come after it in Morton order). So the fill
-    /// runs in waves of chunks, and after each gives back the pages of those buffers before the
-    /// next wave's first leaf: the output grows into memory the inputs leave, and the peak is
-    /// about the output, not the output plus everything the fill reads.
+    /// A leaf reads only its own and later leaves' keys, links, flags, labels, vertex bases
+    /// and records (its E and N neighbours, and theirs, come after it in Morton order). So the
+    /// fill runs in waves of chunks, and after each gives back the pages of those buffers (the
+    /// keys' only if the tree was handed over) before the next wave's first leaf: the output
+    /// grows into memory the inputs leave, and the peak is about the output, not the output
+    /// plus everything the fill reads.
     pub(super) fn fill<const N: usize>(
         &mut self,
         layout: &Layout,
@@ -406,6 +409,9 @@ impl Ctx<'_> {
                 release_front(&mut self.flags, next);
                 release_front(&mut plan.vbase, next);
                 release_front(labels, next);
+                if let Cow::Owned(leaves) = &mut self.leaves {
+                    release_front(leaves, next);
+                }
             }
         }
     }
@@ -531,7 +537,7 @@ impl Ctx<'_> {
             |bit| base + self.rank::<DOMAIN>(i, bit),
             |o, bit| self.index::<DOMAIN>(o, bit, vbase),
         );
-        let dom = self.domain.and_then(|_| self.leaf_domain(i));
+        let dom = self.dcells.as_ref().and_then(|_| self.leaf_domain(i));
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
     }
 }

@@ -140,11 +140,11 @@ impl Ctx<'_> {
     fn pusher(&self, i: usize) -> Option<(u32, usize)> {
         let k = self.leaves[i];
         let first = k.first_cell();
-        let w = first.neighbour(Dir::W).map(|c| gallop(self.leaves, i, c));
+        let w = first.neighbour(Dir::W).map(|c| gallop(&self.leaves, i, c));
         if let Some(m) = w.filter(|&m| self.east[m] as usize == i) {
             return Some((m as u32, 0));
         }
-        let s = first.neighbour(Dir::S).map(|c| gallop(self.leaves, i, c));
+        let s = first.neighbour(Dir::S).map(|c| gallop(&self.leaves, i, c));
         s.filter(|&m| self.north[m] as usize == i)
             .map(|m| (m as u32, 1))
     }

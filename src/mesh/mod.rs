@@ -31,6 +31,7 @@ use links::{links, Links};
 
 pub use validate::MeshStats;
 
+use std::borrow::Cow;
 use std::time::Instant;
 
 use crate::error::Error;
@@ -105,12 +106,14 @@ impl<'a> Records<'a> {
 
 /// Everything the passes share.
 struct Ctx<'a> {
-    leaves: &'a [Key],
+    /// The tree's leaves: borrowed, or handed over (see [`Mesh::from_owned_tree_in`]), in
+    /// which case the fill gives back their pages as it goes, like its other inputs'.
+    leaves: Cow<'a, [Key]>,
     /// The features' boundary records (owned, so that the fill can give back the pages it has
     /// read for the last time; see [`Ctx::copper`]).
     cells: Vec<CellInfo>,
-    /// The mesh domain's, if the layout has one.
-    domain: Option<Records<'a>>,
+    /// The mesh domain's boundary records, if the layout has a domain.
+    dcells: Option<Vec<CellInfo>>,
     /// Leaf holding the cell east of / north of the leaf's SW corner, or NONE at the border.
     east: Vec<u32>,
     north: Vec<u32>,
@@ -157,6 +160,14 @@ impl Ctx<'_> {
             cells: &self.cells,
             containing: false,
         }
+    }
+
+    /// The mesh domain's boundary records, if there is a domain.
+    fn domain(&self) -> Option<Records<'_>> {
+        self.dcells.as_ref().map(|cells| Records {
+            cells,
+            containing: true,
+        })
     }
 }
 
@@ -208,6 +219,20 @@ impl Mesh {
         Ok((mesh, times))
     }
 
+    /// [`Mesh::from_tree_timed`] for a tree not needed afterwards: the mesh pass gives back
+    /// the memory of its leaves as it reads them for the last time, so the peak memory is
+    /// about the mesh's alone (a tenth less on a large board; a [`crate::Mesher`] does this
+    /// too).
+    pub fn from_owned_tree_timed(
+        layout: &Layout,
+        tree: LinearTree,
+    ) -> Result<(Mesh, MeshTimes), Error> {
+        let mut mesh = Mesh::default();
+        let scratch = &mut MeshScratch::default();
+        let times = Mesh::from_owned_tree_in(layout, tree, scratch, &mut mesh).0?;
+        Ok((mesh, times))
+    }
+
     /// [`Mesh::from_tree_timed`] with its working buffers taken from, and left in, `scratch`,
     /// writing into `out`'s buffers (left as they were on an error).
     pub(crate) fn from_tree_in(
@@ -216,22 +241,34 @@ impl Mesh {
         scratch: &mut MeshScratch,
         out: &mut Mesh,
     ) -> Result<MeshTimes, Error> {
-        if tree.size_log2() != layout.size_log2() {
-            return Err(Error::InvalidTree(format!(
-                "tree domain 2^{} differs from layout domain 2^{}",
-                tree.size_log2(),
-                layout.size_log2()
-            )));
+        check_tree(layout, tree)?;
+        Mesh::mesh_leaves(layout, Cow::Borrowed(tree.leaves()), scratch, out).0
+    }
+
+    /// [`Mesh::from_tree_in`] for a tree handed over: the fill gives back the pages of its
+    /// leaves once it has read them for the last time, so the peak memory is about the mesh
+    /// alone. Gives back the leaves' buffer too, for reuse: its contents are unspecified.
+    pub(crate) fn from_owned_tree_in(
+        layout: &Layout,
+        tree: LinearTree,
+        scratch: &mut MeshScratch,
+        out: &mut Mesh,
+    ) -> (Result<MeshTimes, Error>, Vec<Key>) {
+        if let Err(e) = check_tree(layout, &tree) {
+            return (Err(e), tree.into_leaves());
         }
-        if tree.depth() > layout.size_log2() {
-            return Err(Error::InvalidTree(
-                "leaves finer than a grid unit cannot be meshed".into(),
-            ));
-        }
-        let leaves = tree.leaves();
-        if leaves.len() >= (u32::MAX / 8) as usize {
-            return Err(Error::InvalidTree("too many leaves for u32 indices".into()));
-        }
+        let (result, leaves) =
+            Mesh::mesh_leaves(layout, Cow::Owned(tree.into_leaves()), scratch, out);
+        (result, leaves.into_owned())
+    }
+
+    /// The mesh pass over leaves that [`check_tree`] has let through; gives the leaves back.
+    fn mesh_leaves<'a>(
+        layout: &Layout,
+        leaves: Cow<'a, [Key]>,
+        scratch: &mut MeshScratch,
+        out: &mut Mesh,
+    ) -> (Result<MeshTimes, Error>, Cow<'a, [Key]>) {
         let mut times = MeshTimes::default();
         let mut clock = Instant::now();
         let mut lap = |slot: &mut f64| {
@@ -250,16 +287,15 @@ impl Mesh {
         lap(&mut times.records);
 
         let mut found = std::mem::take(&mut scratch.links);
-        links(leaves, &mut found)?;
+        if let Err(e) = links(&leaves, &mut found) {
+            return (Err(e), leaves);
+        }
         let Links { east, north, flags } = found;
         lap(&mut times.links);
         let mut ctx = Ctx {
             leaves,
             cells,
-            domain: dom_layout.is_some().then_some(Records {
-                cells: &dcells,
-                containing: true,
-            }),
+            dcells: dom_layout.is_some().then_some(dcells),
             east,
             north,
             flags,
@@ -271,13 +307,16 @@ impl Mesh {
         // domain, which pieces of each leaf lie inside it, from the domain's own labels.
         // (One walk labels both.)
         let mut vbase = std::mem::take(&mut scratch.vbase);
-        let plan = match ctx.domain {
+        let plan = match ctx.domain() {
             None => {
                 // The count pass runs in the labels walk.
                 let totals =
                     ctx.labels::<1, true>([ctx.copper()], &mut scratch.labels1, &mut vbase);
                 lap(&mut times.labels);
-                let mut plan = ctx.plan_from(vbase, totals)?;
+                let mut plan = match ctx.plan_from(vbase, totals) {
+                    Ok(plan) => plan,
+                    Err(e) => return (Err(e), ctx.leaves),
+                };
                 lap(&mut times.counts);
                 ctx.fill(layout, &mut plan, &mut scratch.labels1, out);
                 plan
@@ -299,7 +338,10 @@ impl Mesh {
                 (ctx.dleaf, ctx.vused) = (dleaf, vused);
                 lap(&mut times.domain);
                 ctx.number_vertices(&mut vbase, &mut totals, &touched);
-                let mut plan = ctx.plan_from(vbase, totals)?;
+                let mut plan = match ctx.plan_from(vbase, totals) {
+                    Ok(plan) => plan,
+                    Err(e) => return (Err(e), ctx.leaves),
+                };
                 lap(&mut times.counts);
                 ctx.fill(layout, &mut plan, &mut scratch.labels2, out);
                 plan
@@ -315,9 +357,33 @@ impl Mesh {
             north: ctx.north,
             flags: ctx.flags,
         };
-        (scratch.cells, scratch.dcells) = (ctx.cells, dcells);
-        Ok(times)
+        scratch.cells = ctx.cells;
+        if let Some(d) = ctx.dcells {
+            scratch.dcells = d;
+        }
+        (Ok(times), ctx.leaves)
     }
+}
+
+/// Errors unless `tree` can be meshed for `layout`: the same domain, no leaf finer than a grid
+/// unit, and few enough leaves for `u32` indices.
+fn check_tree(layout: &Layout, tree: &LinearTree) -> Result<(), Error> {
+    if tree.size_log2() != layout.size_log2() {
+        return Err(Error::InvalidTree(format!(
+            "tree domain 2^{} differs from layout domain 2^{}",
+            tree.size_log2(),
+            layout.size_log2()
+        )));
+    }
+    if tree.depth() > layout.size_log2() {
+        return Err(Error::InvalidTree(
+            "leaves finer than a grid unit cannot be meshed".into(),
+        ));
+    }
+    if tree.len() >= (u32::MAX / 8) as usize {
+        return Err(Error::InvalidTree("too many leaves for u32 indices".into()));
+    }
+    Ok(())
 }
 
 /// The mesh pass's working buffers (the boundary records; per leaf: links, flags, labels,
