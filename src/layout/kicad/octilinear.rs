@@ -234,61 +234,86 @@ impl Raster {
             mask: vec![0; n],
             root: vec![NONE; n],
         };
-        loop {
-            let mut joined = false;
-            for c in 0..n {
-                let q = &self.owner[4 * c..4 * c + 4];
-                if q.iter().all(|&o| o == NONE) {
-                    continue;
+        // Cells holding quarters of more than one group: only these change as groups join
+        // (joins only merge, so the groups' final partition is the same in any order).
+        let mut mixed: Vec<usize> = Vec::new();
+        let mut joined = false;
+        for c in 0..n {
+            let q = &self.owner[4 * c..4 * c + 4];
+            if q[0] == q[1] && q[1] == q[2] && q[2] == q[3] {
+                // Empty, or one net's whole cell (most cells).
+                if q[0] != NONE {
+                    cells.mask[c] = FULL;
+                    cells.root[c] = groups.find(q[0]);
                 }
-                let mut by: [(u32, u8); 4] = [(NONE, 0); 4];
-                let mut k = 0;
-                for (qi, bit) in [S, E, N, W].into_iter().enumerate() {
-                    let o = self.owner[4 * c + qi];
-                    if o == NONE {
-                        continue;
-                    }
-                    let r = groups.find(o);
-                    match by[..k].iter_mut().find(|e| e.0 == r) {
-                        Some(e) => e.1 |= bit,
-                        None => {
-                            by[k] = (r, bit);
-                            k += 1;
-                        }
-                    }
-                }
-                // The groups whose quarters make a piece here (at most four, no allocation).
-                let mut live: [(u32, u8); 4] = [(NONE, 0); 4];
-                let mut nl = 0;
-                for &e in &by[..k] {
-                    if normalize(e.1) != 0 {
-                        live[nl] = e;
-                        nl += 1;
-                    }
-                }
-                match &live[..nl] {
-                    [] => {
-                        cells.mask[c] = 0;
-                        cells.root[c] = NONE;
-                    }
-                    [(r, m)] => {
-                        cells.mask[c] = normalize(*m);
-                        cells.root[c] = *r;
-                    }
-                    [(r, _), rest @ ..] => {
-                        for (o, _) in rest {
-                            joined |= groups.union(*r, *o);
-                        }
-                        let all = by[..k].iter().fold(0, |a, e| a | e.1);
-                        cells.mask[c] = normalize(all);
-                        cells.root[c] = groups.find(*r);
-                    }
-                }
+                continue;
             }
-            if !joined {
-                return cells;
+            let (j, several) = self.piece(c, groups, &mut cells);
+            joined |= j;
+            if several {
+                mixed.push(c);
             }
         }
+        while joined {
+            joined = false;
+            for &c in &mixed {
+                joined |= self.piece(c, groups, &mut cells).0;
+            }
+        }
+        for r in cells.root.iter_mut().filter(|r| **r != NONE) {
+            *r = groups.find(*r);
+        }
+        cells
+    }
+
+    /// The piece of cell `c` from its quarters' groups, into `cells`; whether it joined
+    /// groups, and whether quarters of several groups lie in it.
+    fn piece(&self, c: usize, groups: &mut Groups, cells: &mut Cells) -> (bool, bool) {
+        let mut by: [(u32, u8); 4] = [(NONE, 0); 4];
+        let mut k = 0;
+        for (qi, bit) in [S, E, N, W].into_iter().enumerate() {
+            let o = self.owner[4 * c + qi];
+            if o == NONE {
+                continue;
+            }
+            let r = groups.find(o);
+            match by[..k].iter_mut().find(|e| e.0 == r) {
+                Some(e) => e.1 |= bit,
+                None => {
+                    by[k] = (r, bit);
+                    k += 1;
+                }
+            }
+        }
+        // The groups whose quarters make a piece here (at most four, no allocation).
+        let mut live: [(u32, u8); 4] = [(NONE, 0); 4];
+        let mut nl = 0;
+        for &e in &by[..k] {
+            if normalize(e.1) != 0 {
+                live[nl] = e;
+                nl += 1;
+            }
+        }
+        let mut joined = false;
+        match &live[..nl] {
+            [] => {
+                cells.mask[c] = 0;
+                cells.root[c] = NONE;
+            }
+            [(r, m)] => {
+                cells.mask[c] = normalize(*m);
+                cells.root[c] = *r;
+            }
+            [(r, _), rest @ ..] => {
+                for (o, _) in rest {
+                    joined |= groups.union(*r, *o);
+                }
+                let all = by[..k].iter().fold(0, |a, e| a | e.1);
+                cells.mask[c] = normalize(all);
+                cells.root[c] = groups.find(*r);
+            }
+        }
+        (joined, k > 1)
     }
 }
 

@@ -75,6 +75,9 @@ impl Cells {
         while let Some(pi) = work.pop() {
             queued[pi as usize] = false;
             let (x, y) = (pi as i64 % (w + 1), pi as i64 / (w + 1));
+            if self.inside_one_group(x, y) {
+                continue;
+            }
             let mut cov = [false; 8];
             let mut cellof = [None; 8];
             let mut root = NONE;
@@ -177,6 +180,23 @@ impl Cells {
             }
         }
         done
+    }
+}
+
+impl Cells {
+    /// True if the four cells around lattice point (x, y) are whole pieces of one raw group
+    /// id: all eight sectors covered, nothing to join, clean (most points of a board).
+    #[inline]
+    fn inside_one_group(&self, x: i64, y: i64) -> bool {
+        if x == 0 || y == 0 || x >= self.w as i64 || y >= self.h as i64 {
+            return false;
+        }
+        let (x, y) = (x as usize, y as usize);
+        let (below, above) = ((y - 1) * self.w + x - 1, y * self.w + x - 1);
+        let r = self.root[below];
+        [below, below + 1, above, above + 1]
+            .iter()
+            .all(|&c| self.mask[c] == FULL && self.root[c] == r)
     }
 }
 

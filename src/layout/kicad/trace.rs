@@ -44,27 +44,8 @@ impl Cells {
                     comp.union(c as u32, b as u32);
                 }
             }
-            let mut edges: Vec<((i64, i64), (i64, i64))> = Vec::with_capacity(4);
-            if m & S != 0 && mask_at(i, j - 1) & N == 0 {
-                edges.push(((i, j), (i + 1, j)));
-            }
-            if m & E != 0 && mask_at(i + 1, j) & W == 0 {
-                edges.push(((i + 1, j), (i + 1, j + 1)));
-            }
-            if m & N != 0 && mask_at(i, j + 1) & S == 0 {
-                edges.push(((i + 1, j + 1), (i, j + 1)));
-            }
-            if m & W != 0 && mask_at(i - 1, j) & E == 0 {
-                edges.push(((i, j + 1), (i, j)));
-            }
-            match m {
-                3 => edges.push(((i + 1, j + 1), (i, j))),
-                6 => edges.push(((i, j + 1), (i + 1, j))),
-                12 => edges.push(((i, j), (i + 1, j + 1))),
-                9 => edges.push(((i + 1, j), (i, j + 1))),
-                _ => {}
-            }
-            for (a, b) in edges {
+            // Each edge of the piece's boundary, with the piece on its left.
+            let mut edge = |a: (i64, i64), b: (i64, i64)| {
                 let p = a.1 as usize * pw + a.0 as usize;
                 if next[p] != u8::MAX {
                     return Err(format!(
@@ -74,6 +55,26 @@ impl Cells {
                 }
                 next[p] = dir_of(b.0 - a.0, b.1 - a.1);
                 left[p] = c as u32;
+                Ok(())
+            };
+            if m & S != 0 && mask_at(i, j - 1) & N == 0 {
+                edge((i, j), (i + 1, j))?;
+            }
+            if m & E != 0 && mask_at(i + 1, j) & W == 0 {
+                edge((i + 1, j), (i + 1, j + 1))?;
+            }
+            if m & N != 0 && mask_at(i, j + 1) & S == 0 {
+                edge((i + 1, j + 1), (i, j + 1))?;
+            }
+            if m & W != 0 && mask_at(i - 1, j) & E == 0 {
+                edge((i, j + 1), (i, j))?;
+            }
+            match m {
+                3 => edge((i + 1, j + 1), (i, j))?,
+                6 => edge((i, j + 1), (i + 1, j))?,
+                12 => edge((i, j), (i + 1, j + 1))?,
+                9 => edge((i + 1, j), (i, j + 1))?,
+                _ => {}
             }
         }
         let mut out: Vec<Component> = Vec::new();
