@@ -267,10 +267,7 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
         .map(|r| r.iter().map(to_units).collect())
         .collect();
     let mut dgroups = Groups::new(1);
-    let mut draster = Raster::new(w, h);
-    draster.paint(&unit_rings, 0, &mut dgroups, None);
-    let mut dcells = draster.pieces(&mut dgroups);
-    drop(draster);
+    let mut dcells = octilinear::single_net_pieces(&unit_rings, w, h);
     dcells.repair(&mut dgroups, None);
     let limit = dcells.mask.clone();
     let domain: Vec<Polygon> = dcells

@@ -118,6 +118,103 @@ pub(crate) struct Painted {
     pub(crate) outside: usize,
 }
 
+/// Calls `covered(cell, quarter bit)` for every quarter of a `w` × `h` lattice whose centroid
+/// the even-odd fill of `rings` (unit coordinates) holds; true if the rings reach past the
+/// lattice by more than a sample's offset (the lattice is the outline's bounding box, so that
+/// is reaching outside the outline).
+fn covered_quarters(
+    rings: &[Vec<[f64; 2]>],
+    w: usize,
+    h: usize,
+    mut covered: impl FnMut(usize, u8),
+) -> bool {
+    let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for r in rings {
+        for p in r {
+            ylo = ylo.min(p[1]);
+            yhi = yhi.max(p[1]);
+            xlo = xlo.min(p[0]);
+            xhi = xhi.max(p[0]);
+        }
+    }
+    let m = 1.0 / 6.0;
+    let past = xlo < -m || ylo < -m || xhi > w as f64 + m || yhi > h as f64 + m;
+    if !(ylo.is_finite() && yhi.is_finite()) || yhi < 0.0 || ylo > h as f64 {
+        return past;
+    }
+    let j0 = ylo.floor().max(0.0) as usize;
+    let j1 = (yhi.floor().max(0.0) as usize).min(h.saturating_sub(1));
+    if j0 > j1 {
+        return past;
+    }
+    let nrows = 3 * (j1 - j0 + 1);
+    let mut xs: Vec<Vec<f64>> = vec![Vec::new(); nrows];
+    for r in rings {
+        let n = r.len();
+        for k in 0..n {
+            let (a, b) = (r[k], r[(k + 1) % n]);
+            let (lo, hi) = if a[1] <= b[1] { (a, b) } else { (b, a) };
+            if hi[1] - lo[1] <= 0.0 {
+                continue;
+            }
+            let ja = (lo[1].floor().max(j0 as f64) as usize).max(j0);
+            let jb = (hi[1].floor().max(0.0) as usize).min(j1);
+            for j in ja..=jb {
+                for (t, row) in ROWS.iter().enumerate() {
+                    let ys = j as f64 + row.0;
+                    if lo[1] <= ys && ys < hi[1] {
+                        let x = lo[0] + (ys - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1]);
+                        xs[3 * (j - j0) + t].push(x);
+                    }
+                }
+            }
+        }
+    }
+    let wf = w as f64;
+    for (k, row) in xs.iter_mut().enumerate() {
+        if row.len() < 2 {
+            continue;
+        }
+        row.sort_by(f64::total_cmp);
+        let j = j0 + k / 3;
+        let samples = &ROWS[k % 3].1;
+        let distinct = if k % 3 == 1 { 2 } else { 1 };
+        for pair in row.chunks_exact(2) {
+            let (xa, xb) = (pair[0], pair[1]);
+            for &(dx, bit) in &samples[..distinct] {
+                // Cells i with xa < i + dx < xb.
+                let i0 = (xa - dx).floor() + 1.0;
+                let i1 = (xb - dx).ceil() - 1.0;
+                let (i0, i1) = (i0.max(0.0), i1.min(wf - 1.0));
+                if i0 > i1 {
+                    continue;
+                }
+                for i in i0 as usize..=i1 as usize {
+                    covered(j * w + i, bit);
+                }
+            }
+        }
+    }
+    past
+}
+
+/// The pieces of the even-odd fill of `rings` alone (one net, group 0) on a `w` × `h`
+/// lattice: what painting them on an empty [`Raster`] and [`Raster::pieces`] give, without
+/// the raster's four owners per cell.
+pub(crate) fn single_net_pieces(rings: &[Vec<[f64; 2]>], w: usize, h: usize) -> Cells {
+    let mut mask = vec![0u8; w * h];
+    covered_quarters(rings, w, h, |cell, bit| mask[cell] |= bit);
+    let mut root = vec![NONE; w * h];
+    for (m, r) in mask.iter_mut().zip(&mut root) {
+        *m = normalize(*m);
+        if *m != 0 {
+            *r = 0;
+        }
+    }
+    Cells { w, h, mask, root }
+}
+
 impl Raster {
     pub(crate) fn new(w: usize, h: usize) -> Raster {
         Raster {
@@ -138,92 +235,23 @@ impl Raster {
         limit: Option<&[u8]>,
     ) -> Painted {
         let mut out = Painted::default();
-        let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for r in rings {
-            for p in r {
-                ylo = ylo.min(p[1]);
-                yhi = yhi.max(p[1]);
-                xlo = xlo.min(p[0]);
-                xhi = xhi.max(p[0]);
+        let owner = &mut self.owner;
+        let reaches_past = covered_quarters(rings, self.w, self.h, |cell, bit| {
+            out.quarters += 1;
+            if limit.is_some_and(|l| l[cell] & bit == 0) {
+                out.outside += 1;
             }
-        }
-        // Reaching past the lattice by more than a sample's offset is reaching outside the
-        // outline (the lattice is the outline's bounding box).
-        let m = 1.0 / 6.0;
-        if xlo < -m || ylo < -m || xhi > self.w as f64 + m || yhi > self.h as f64 + m {
-            out.outside += 1;
-        }
-        if !(ylo.is_finite() && yhi.is_finite()) || yhi < 0.0 || ylo > self.h as f64 {
-            return out;
-        }
-        let j0 = ylo.floor().max(0.0) as usize;
-        let j1 = (yhi.floor().max(0.0) as usize).min(self.h.saturating_sub(1));
-        if j0 > j1 {
-            return out;
-        }
-        let nrows = 3 * (j1 - j0 + 1);
-        let mut xs: Vec<Vec<f64>> = vec![Vec::new(); nrows];
-        for r in rings {
-            let n = r.len();
-            for k in 0..n {
-                let (a, b) = (r[k], r[(k + 1) % n]);
-                let (lo, hi) = if a[1] <= b[1] { (a, b) } else { (b, a) };
-                if hi[1] - lo[1] <= 0.0 {
-                    continue;
-                }
-                let ja = (lo[1].floor().max(j0 as f64) as usize).max(j0);
-                let jb = (hi[1].floor().max(0.0) as usize).min(j1);
-                for j in ja..=jb {
-                    for (t, row) in ROWS.iter().enumerate() {
-                        let ys = j as f64 + row.0;
-                        if lo[1] <= ys && ys < hi[1] {
-                            let x = lo[0] + (ys - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1]);
-                            xs[3 * (j - j0) + t].push(x);
-                        }
-                    }
-                }
+            let q = 4 * cell + bit_index(bit);
+            let o = owner[q];
+            if o == NONE {
+                owner[q] = id;
+            } else if o != id {
+                groups.union(o, id);
             }
-        }
-        let w = self.w as f64;
-        for (k, row) in xs.iter_mut().enumerate() {
-            if row.len() < 2 {
-                continue;
-            }
-            row.sort_by(f64::total_cmp);
-            let j = j0 + k / 3;
-            let samples = &ROWS[k % 3].1;
-            let distinct = if k % 3 == 1 { 2 } else { 1 };
-            for pair in row.chunks_exact(2) {
-                let (xa, xb) = (pair[0], pair[1]);
-                for &(dx, bit) in &samples[..distinct] {
-                    // Cells i with xa < i + dx < xb.
-                    let i0 = (xa - dx).floor() + 1.0;
-                    let i1 = (xb - dx).ceil() - 1.0;
-                    let (i0, i1) = (i0.max(0.0), i1.min(w - 1.0));
-                    if i0 > i1 {
-                        continue;
-                    }
-                    for i in i0 as usize..=i1 as usize {
-                        let cell = j * self.w + i;
-                        let q = 4 * cell + bit_index(bit);
-                        out.quarters += 1;
-                        if limit.is_some_and(|l| l[cell] & bit == 0) {
-                            out.outside += 1;
-                        }
-                        let o = self.owner[q];
-                        if o == NONE {
-                            self.owner[q] = id;
-                        } else if o != id {
-                            groups.union(o, id);
-                        }
-                    }
-                }
-            }
-        }
+        });
+        out.outside += reaches_past as usize;
         out
     }
-
     /// Turns quarters into pieces, one net group per cell: groups whose pieces share a cell
     /// meet there, and are joined.
     pub(crate) fn pieces(&self, groups: &mut Groups) -> Cells {

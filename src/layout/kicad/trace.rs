@@ -4,7 +4,7 @@
 //! rings. Outer rings turn counter-clockwise, holes clockwise, and each ring belongs to the
 //! connected component of the piece on its left.
 
-use super::octilinear::{Cells, Component, Groups, E, N, S, W};
+use super::octilinear::{Cells, Component, Groups, E, N, NONE, S, W};
 
 impl Cells {
     /// The boundary rings, per component: `(group, outer ring, holes)`, rings open, with
@@ -27,21 +27,28 @@ impl Cells {
         let mut next = vec![u8::MAX; npts];
         let mut left = vec![0u32; npts];
         let mask_at = |x: i64, y: i64| self.cell(x, y).map_or(0, |c| self.mask[c]);
-        let mut comp = Groups::new(self.mask.len());
+        // Connected components, over runs of cells joined across their E and W sides (one
+        // union per run and run below it, not per cell): they tell which holes a ring has.
+        let mut comp = Groups::new(0);
+        let mut run_of = vec![0u32; self.mask.len()];
+        let mut last_union = (NONE, NONE);
         for c in 0..self.mask.len() {
             let m = self.mask[c];
             if m == 0 {
                 continue;
             }
             let (i, j) = ((c % self.w) as i64, (c / self.w) as i64);
+            let run = if m & W != 0 && mask_at(i - 1, j) & E != 0 {
+                run_of[c - 1]
+            } else {
+                comp.add()
+            };
+            run_of[c] = run;
             if m & S != 0 && mask_at(i, j - 1) & N != 0 {
-                if let Some(b) = self.cell(i, j - 1) {
-                    comp.union(c as u32, b as u32);
-                }
-            }
-            if m & E != 0 && mask_at(i + 1, j) & W != 0 {
-                if let Some(b) = self.cell(i + 1, j) {
-                    comp.union(c as u32, b as u32);
+                let below = run_of[c - self.w];
+                if last_union != (run, below) {
+                    comp.union(run, below);
+                    last_union = (run, below);
                 }
             }
             // Each edge of the piece's boundary, with the piece on its left.
@@ -117,7 +124,7 @@ impl Cells {
                 .collect();
             let cell = left[s];
             let group = groups.find(self.root[cell as usize]);
-            let c = comp.find(cell);
+            let c = comp.find(run_of[cell as usize]);
             if crate::layout::geom::signed_area2(&ring) > 0 {
                 slot.insert(c, out.len());
                 out.push((group, vec![ring]));
