@@ -22,6 +22,8 @@ mod trace;
 
 use std::collections::BTreeMap;
 
+use rayon::prelude::*;
+
 use super::error::{InputError, InputErrorKind as K};
 use super::geom::{Feature, Layout, Polygon};
 use crate::key::MAX_LEVEL;
@@ -266,22 +268,35 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
         .iter()
         .map(|r| r.iter().map(to_units).collect())
         .collect();
-    let mut dgroups = Groups::new(1);
-    let mut dcells = octilinear::single_net_pieces(&unit_rings, w, h);
-    dcells.repair(&mut dgroups, None);
-    let limit = dcells.mask.clone();
-    let domain: Vec<Polygon> = dcells
-        .trace(&mut dgroups)
-        .map_err(invariant)?
-        .into_iter()
-        .map(|(_, rings)| Polygon { rings })
-        .collect();
-    if domain.is_empty() {
-        return Err(InputError::new(
-            K::NoOutline,
-            "the Edge.Cuts outline encloses no cell of the grid: use a finer grid".into(),
-        ));
-    }
+    // The outline's lattice and the layers' painting need nothing of each other: side by side.
+    let (outline, painted) = rayon::join(
+        || {
+            let mut dgroups = Groups::new(1);
+            let mut dcells = octilinear::single_net_pieces(&unit_rings, w, h);
+            dcells.repair(&mut dgroups, None);
+            let traced = dcells.trace(&mut dgroups).map_err(invariant)?;
+            let domain: Vec<Polygon> = traced
+                .into_iter()
+                .map(|(_, rings)| Polygon { rings })
+                .collect();
+            if domain.is_empty() {
+                return Err(InputError::new(
+                    K::NoOutline,
+                    "the Edge.Cuts outline encloses no cell of the grid: use a finer grid".into(),
+                ));
+            }
+            Ok((dcells.mask, domain))
+        },
+        || {
+            layers
+                .par_iter()
+                .zip(&layer_ids)
+                .map(|(name, &li)| paint_layer(&board, li, name, opts, w, h, &to_units))
+                .collect::<Vec<_>>()
+        },
+    );
+    let (limit, domain) = outline?;
+    let partial = PartialRows::new(&limit, w, h);
 
     let mut report = ImportReport {
         version: board.version,
@@ -292,11 +307,13 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
         outline_parts: domain.len(),
         layers: Vec::new(),
     };
+    let finished: Vec<_> = painted
+        .into_par_iter()
+        .map(|p| finish_layer(p, &board, &limit, &partial, size_log2, &domain, &to_units))
+        .collect();
     let mut out = Vec::new();
-    for (name, &li) in layers.iter().zip(&layer_ids) {
-        let (layout, lr) = import_layer(
-            &board, li, name, opts, &limit, w, h, size_log2, &domain, &to_units,
-        )?;
+    for (name, f) in layers.iter().zip(finished) {
+        let (layout, lr) = f?;
         report.layers.push(lr);
         out.push((name.clone(), layout));
     }
@@ -347,19 +364,31 @@ fn fidelity(shape: &[Vec<[f64; 2]>]) -> Fidelity {
     f
 }
 
-#[allow(clippy::too_many_arguments)]
-fn import_layer(
+/// One layer's copper painted and made into pieces, before the outline is known (it runs
+/// beside the outline's own lattice).
+struct PaintedLayer {
+    li: usize,
+    lr: LayerReport,
+    names: Vec<String>,
+    groups: Groups,
+    cells: Cells,
+    /// Per converted item: its index in the board, kind, what painting did (`outside` counts
+    /// only reaching past the lattice; the outline comes in [`finish_layer`]), how it came
+    /// through, and the lattice cells its quarters may lie in (x0, x1, y0, y1, inclusive).
+    items: Vec<(usize, octilinear::Painted, Fidelity, Option<[usize; 4]>)>,
+}
+
+/// Paints layer `li`'s copper (the nets `opts` keeps) on a `w` × `h` lattice and makes its
+/// pieces; `to_units` maps board millimetres to lattice units.
+fn paint_layer(
     board: &board::Board,
     li: usize,
     name: &str,
     opts: &KicadOptions,
-    limit: &[u8],
     w: usize,
     h: usize,
-    size_log2: u32,
-    domain: &[Polygon],
-    to_units: &dyn Fn(&[f64; 2]) -> [f64; 2],
-) -> Result<(Layout, LayerReport), InputError> {
+    to_units: &(dyn Fn(&[f64; 2]) -> [f64; 2] + Sync),
+) -> PaintedLayer {
     let mut lr = LayerReport {
         layer: name.to_owned(),
         ..LayerReport::default()
@@ -372,8 +401,11 @@ fn import_layer(
     let mut left_out: BTreeMap<&str, ()> = BTreeMap::new();
     let mut raster = Raster::new(w, h);
     let mut groups = Groups::new(0);
-    let mut painted: Vec<(&'static str, octilinear::Painted, Fidelity)> = Vec::new();
-    for item in board.items.iter().filter(|i| i.layers.contains(&li)) {
+    let mut items = Vec::new();
+    for (ii, item) in board.items.iter().enumerate() {
+        if !item.layers.contains(&li) {
+            continue;
+        }
         let net = if item.net.is_empty() {
             NO_NET
         } else {
@@ -390,27 +422,139 @@ fn import_layer(
         });
         let mut total = octilinear::Painted::default();
         let mut how = Fidelity::Exact;
+        let mut bbox: Option<[usize; 4]> = None;
         for s in &item.shapes {
             let us: Vec<Vec<[f64; 2]>> =
                 s.iter().map(|r| r.iter().map(to_units).collect()).collect();
             how = how.max(fidelity(&us));
-            let p = raster.paint(&us, id, &mut groups, Some(limit));
+            let p = raster.paint(&us, id, &mut groups, None);
             total.quarters += p.quarters;
             total.outside += p.outside;
+            if let Some(b) = cell_bounds(&us, w, h) {
+                bbox = Some(bbox.map_or(b, |a| {
+                    [
+                        a[0].min(b[0]),
+                        a[1].max(b[1]),
+                        a[2].min(b[2]),
+                        a[3].max(b[3]),
+                    ]
+                }));
+            }
         }
-        painted.push((item.kind, total, how));
+        items.push((ii, total, how, bbox));
     }
     lr.left_out_nets = left_out.len();
-    for &(kind, p, how) in &painted {
-        *lr.shapes_by_kind.entry(kind.to_owned()).or_default() += 1;
+    let cells = raster.pieces(&mut groups);
+    PaintedLayer {
+        li,
+        lr,
+        names,
+        groups,
+        cells,
+        items,
+    }
+}
+
+/// The lattice cells (x0, x1, y0, y1, inclusive) in which the quarters `rings` cover may lie,
+/// a cell wider on every side; `None` if that misses the lattice.
+fn cell_bounds(rings: &[Vec<[f64; 2]>], w: usize, h: usize) -> Option<[usize; 4]> {
+    let pts = rings.iter().flatten();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in pts {
+        for a in 0..2 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let span = |a: usize, n: usize| {
+        let (l, h) = (lo[a].floor() - 1.0, hi[a].floor() + 1.0);
+        (l.is_finite() && h >= 0.0 && l <= n as f64 - 1.0)
+            .then(|| (l.max(0.0) as usize, (h as usize).min(n - 1)))
+    };
+    let ((x0, x1), (y0, y1)) = (span(0, w)?, span(1, h)?);
+    Some([x0, x1, y0, y1])
+}
+
+/// Per lattice row, the runs of cells not wholly inside the outline: an item whose cells miss
+/// them has no quarter outside it.
+struct PartialRows {
+    start: Vec<usize>,
+    runs: Vec<(usize, usize)>,
+}
+
+impl PartialRows {
+    fn new(limit: &[u8], w: usize, h: usize) -> PartialRows {
+        let mut start = Vec::with_capacity(h + 1);
+        let mut runs = Vec::new();
+        for row in limit.chunks(w.max(1)).take(h) {
+            start.push(runs.len());
+            let mut i = 0;
+            while i < row.len() {
+                if row[i] == octilinear::FULL {
+                    i += 1;
+                    continue;
+                }
+                let a = i;
+                while i < row.len() && row[i] != octilinear::FULL {
+                    i += 1;
+                }
+                runs.push((a, i));
+            }
+        }
+        start.push(runs.len());
+        PartialRows { start, runs }
+    }
+
+    /// True if a cell of `[x0, x1, y0, y1]` (inclusive) is not wholly inside the outline.
+    fn any_in(&self, b: [usize; 4]) -> bool {
+        (b[2]..=b[3]).any(|j| {
+            let rs = &self.runs[self.start[j]..self.start[j + 1]];
+            let k = rs.partition_point(|r| r.1 <= b[0]);
+            k < rs.len() && rs[k].0 <= b[1]
+        })
+    }
+}
+
+/// The rest of a layer once the outline is known: what reaches outside it is counted and
+/// clipped, the lattice repaired and traced, the layout made and validated.
+#[allow(clippy::too_many_arguments)]
+fn finish_layer(
+    p: PaintedLayer,
+    board: &board::Board,
+    limit: &[u8],
+    partial: &PartialRows,
+    size_log2: u32,
+    domain: &[Polygon],
+    to_units: &(dyn Fn(&[f64; 2]) -> [f64; 2] + Sync),
+) -> Result<(Layout, LayerReport), InputError> {
+    let PaintedLayer {
+        li,
+        mut lr,
+        names,
+        mut groups,
+        mut cells,
+        items,
+    } = p;
+    let (w, h) = (cells.w, cells.h);
+    for &(ii, painted, how, bbox) in &items {
+        let item = &board.items[ii];
+        *lr.shapes_by_kind.entry(item.kind.to_owned()).or_default() += 1;
         match how {
             Fidelity::Exact => {}
             Fidelity::Rounded => lr.rounded += 1,
             Fidelity::Staircase => lr.approximated += 1,
         }
-        if p.outside > 0 {
+        // Only an item near the outline's boundary can have quarters outside it.
+        let outside = painted.outside > 0
+            || bbox.is_some_and(|b| partial.any_in(b))
+                && item.shapes.iter().any(|s| {
+                    let us: Vec<Vec<[f64; 2]>> =
+                        s.iter().map(|r| r.iter().map(to_units).collect()).collect();
+                    octilinear::reaches_outside(&us, w, h, limit)
+                });
+        if outside {
             lr.clipped += 1;
-        } else if p.quarters == 0 {
+        } else if painted.quarters == 0 {
             lr.dropped += 1;
         }
     }
@@ -423,8 +567,6 @@ fn import_layer(
             });
         }
     }
-    let mut cells: Cells = raster.pieces(&mut groups);
-    drop(raster);
     cells.clip(limit);
     let rep = cells.repair(&mut groups, Some(limit));
     lr.pinches_filled = rep.filled;

@@ -199,6 +199,14 @@ fn covered_quarters(
     past
 }
 
+/// True if the even-odd fill of `rings` covers a quarter that `limit` (cell masks of the
+/// outline) does not.
+pub(crate) fn reaches_outside(rings: &[Vec<[f64; 2]>], w: usize, h: usize, limit: &[u8]) -> bool {
+    let mut outside = false;
+    covered_quarters(rings, w, h, |cell, bit| outside |= limit[cell] & bit == 0);
+    outside
+}
+
 /// The pieces of the even-odd fill of `rings` alone (one net, group 0) on a `w` × `h`
 /// lattice: what painting them on an empty [`Raster`] and [`Raster::pieces`] give, without
 /// the raster's four owners per cell.
