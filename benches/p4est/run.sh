@@ -3,6 +3,8 @@
 # mortonmesh's whole pipeline on the ~1e7-leaf board, alternately, ROUNDS times each.
 # Needs Debian's libp4est-dev and libopenmpi-dev (apt-get install libp4est-dev libopenmpi-dev);
 # not part of the crate's build, tests or CI. Usage: benches/p4est/run.sh [ROUNDS] [WORKDIR]
+# Every run follows warm.c (2 GiB of huge pages touched and freed): on a VM that hands freed
+# memory back to its host, fresh pages otherwise cost a host fault each (docs/BENCHMARKS.md).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
@@ -12,6 +14,7 @@ mkdir -p "$work"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 
 mpicc -O2 -o "$work/p4est_bench" "$here/p4est_bench.c" -lp4est -lsc -lm
+cc -O2 -o "$work/warm" "$here/warm.c"
 (cd "$root" && cargo build --release --quiet)
 mm="$root/target/release/mortonmesh"
 board="$work/b1e7.geojson"
@@ -20,9 +23,10 @@ board="$work/b1e7.geojson"
 
 for r in $(seq "$rounds"); do
   echo "== round $r: p4est (degree 1), one rank"
-  "$work/p4est_bench" "$work/leaves.txt" 13 2 1
+  for k in 1 2; do "$work/warm"; "$work/p4est_bench" "$work/leaves.txt" 13 1 1; done
   for t in 1 2; do
     echo "== round $r: mortonmesh, $t thread(s)"
+    "$work/warm"
     "$mm" bench "$board" --threads "$t" --repeat 3
   done
 done
