@@ -295,7 +295,12 @@ impl Mesh {
         let mut ctx = Ctx {
             leaves,
             cells,
-            dcells: dom_layout.is_some().then_some(dcells),
+            dcells: if dom_layout.is_some() {
+                Some(dcells)
+            } else {
+                scratch.dcells = dcells; // kept for the next call's domain
+                None
+            },
             east,
             north,
             flags,

@@ -372,9 +372,9 @@ struct PaintedLayer {
     names: Vec<String>,
     groups: Groups,
     cells: Cells,
-    /// Per converted item: its index in the board, kind, what painting did (`outside` counts
-    /// only reaching past the lattice; the outline comes in [`finish_layer`]), how it came
-    /// through, and the lattice cells its quarters may lie in (x0, x1, y0, y1, inclusive).
+    /// Per converted item: its index in the board's items, what painting did (`outside`
+    /// counts only reaching past the lattice; the outline comes in [`finish_layer`]), how it
+    /// came through, and the lattice cells its quarters may lie in (x0, x1, y0, y1, inclusive).
     items: Vec<(usize, octilinear::Painted, Fidelity, Option<[usize; 4]>)>,
 }
 
@@ -517,7 +517,6 @@ impl PartialRows {
 
 /// The rest of a layer once the outline is known: what reaches outside it is counted and
 /// clipped, the lattice repaired and traced, the layout made and validated.
-#[allow(clippy::too_many_arguments)]
 fn finish_layer(
     p: PaintedLayer,
     board: &board::Board,

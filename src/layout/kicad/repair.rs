@@ -56,25 +56,27 @@ impl Cells {
         let npts = ((w + 1) * (h + 1)) as usize;
         // Only corners of pieces can be unclean.
         let mut queued = vec![false; npts];
-        let mut work: Vec<u32> = Vec::new();
-        for (c, &m) in self.mask.iter().enumerate() {
-            if m == 0 {
-                continue;
-            }
-            let (cx, cy) = (c % self.w, c / self.w);
-            for (ox, oy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                let p = (cy + oy) * (self.w + 1) + cx + ox;
-                if !queued[p] {
-                    queued[p] = true;
-                    work.push(p as u32);
+        // Points as (x, y): no division per point.
+        let mut work: Vec<(u32, u32)> = Vec::new();
+        for (cy, row) in self.mask.chunks(self.w.max(1)).enumerate() {
+            for (cx, &m) in row.iter().enumerate() {
+                if m == 0 {
+                    continue;
+                }
+                for (ox, oy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let p = (cy + oy) * (self.w + 1) + cx + ox;
+                    if !queued[p] {
+                        queued[p] = true;
+                        work.push(((cx + ox) as u32, (cy + oy) as u32));
+                    }
                 }
             }
         }
         let mut forbidden = vec![false; self.mask.len()];
         let mut done = Repairs::default();
-        while let Some(pi) = work.pop() {
-            queued[pi as usize] = false;
-            let (x, y) = (pi as i64 % (w + 1), pi as i64 / (w + 1));
+        while let Some((x, y)) = work.pop() {
+            let (x, y) = (x as i64, y as i64);
+            queued[(y * (w + 1) + x) as usize] = false;
             if self.inside_one_group(x, y) {
                 continue;
             }
@@ -174,7 +176,7 @@ impl Cells {
                     let p = ((cy + oy) * (w + 1) + cx + ox) as usize;
                     if !queued[p] {
                         queued[p] = true;
-                        work.push(p as u32);
+                        work.push(((cx + ox) as u32, (cy + oy) as u32));
                     }
                 }
             }

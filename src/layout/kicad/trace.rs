@@ -32,12 +32,11 @@ impl Cells {
         let mut comp = Groups::new(0);
         let mut run_of = vec![0u32; self.mask.len()];
         let mut last_union = (NONE, NONE);
-        for c in 0..self.mask.len() {
+        for (c, (i, j)) in (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).enumerate() {
             let m = self.mask[c];
             if m == 0 {
                 continue;
             }
-            let (i, j) = ((c % self.w) as i64, (c / self.w) as i64);
             let run = if m & W != 0 && mask_at(i - 1, j) & E != 0 {
                 run_of[c - 1]
             } else {
