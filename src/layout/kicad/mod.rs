@@ -372,9 +372,9 @@ struct PaintedLayer {
     names: Vec<String>,
     groups: Groups,
     cells: Cells,
-    /// Per converted item: its index in the board's items, what painting did (`outside`
-    /// counts only reaching past the lattice; the outline comes in [`finish_layer`]), how it
-    /// came through, and the lattice cells its quarters may lie in (x0, x1, y0, y1, inclusive).
+    /// Per converted item: its index in the board's items, what painting did (the outline
+    /// comes in [`finish_layer`]), how it came through, and the lattice cells its quarters may
+    /// lie in (x0, x1, y0, y1, inclusive).
     items: Vec<(usize, octilinear::Painted, Fidelity, Option<[usize; 4]>)>,
 }
 
@@ -427,9 +427,9 @@ fn paint_layer(
             let us: Vec<Vec<[f64; 2]>> =
                 s.iter().map(|r| r.iter().map(to_units).collect()).collect();
             how = how.max(fidelity(&us));
-            let p = raster.paint(&us, id, &mut groups, None);
+            let p = raster.paint(&us, id, &mut groups);
             total.quarters += p.quarters;
-            total.outside += p.outside;
+            total.past |= p.past;
             if let Some(b) = cell_bounds(&us, w, h) {
                 bbox = Some(bbox.map_or(b, |a| {
                     [
@@ -544,7 +544,7 @@ fn finish_layer(
             Fidelity::Staircase => lr.approximated += 1,
         }
         // Only an item near the outline's boundary can have quarters outside it.
-        let outside = painted.outside > 0
+        let outside = painted.past
             || bbox.is_some_and(|b| partial.any_in(b))
                 && item.shapes.iter().any(|s| {
                     let us: Vec<Vec<[f64; 2]>> =

@@ -113,9 +113,10 @@ fn bit_index(b: u8) -> usize {
 pub(crate) struct Painted {
     /// Quarters it covers inside the lattice.
     pub(crate) quarters: usize,
-    /// Of those, quarters outside the limit (the outline); at least 1 if the shape reaches
-    /// past the lattice.
-    pub(crate) outside: usize,
+    /// Whether it reaches past the lattice (the outline's bounding box), so outside the
+    /// outline; what it covers inside the lattice but outside the outline is told apart
+    /// once the outline is known ([`reaches_outside`]).
+    pub(crate) past: bool,
 }
 
 /// Calls `covered(cell, quarter bit)` for every quarter of a `w` × `h` lattice whose centroid
@@ -234,21 +235,16 @@ impl Raster {
 
     /// Paints the even-odd fill of `rings` (unit coordinates) with net `id`; a quarter that
     /// another net holds already joins the two nets in `groups` (their copper overlaps).
-    /// `limit` (cell masks of the outline) only counts what lies outside it.
     pub(crate) fn paint(
         &mut self,
         rings: &[Vec<[f64; 2]>],
         id: u32,
         groups: &mut Groups,
-        limit: Option<&[u8]>,
     ) -> Painted {
-        let mut out = Painted::default();
+        let mut quarters = 0;
         let owner = &mut self.owner;
-        let reaches_past = covered_quarters(rings, self.w, self.h, |cell, bit| {
-            out.quarters += 1;
-            if limit.is_some_and(|l| l[cell] & bit == 0) {
-                out.outside += 1;
-            }
+        let past = covered_quarters(rings, self.w, self.h, |cell, bit| {
+            quarters += 1;
             let q = 4 * cell + bit_index(bit);
             let o = owner[q];
             if o == NONE {
@@ -257,9 +253,9 @@ impl Raster {
                 groups.union(o, id);
             }
         });
-        out.outside += reaches_past as usize;
-        out
+        Painted { quarters, past }
     }
+
     /// Turns quarters into pieces, one net group per cell: groups whose pieces share a cell
     /// meet there, and are joined.
     pub(crate) fn pieces(&self, groups: &mut Groups) -> Cells {
@@ -404,7 +400,7 @@ mod tests {
     fn a_half_cell_square_traces_to_a_triangle() {
         let mut r = Raster::new(2, 2);
         let mut g = Groups::new(1);
-        r.paint(&[vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]], 0, &mut g, None);
+        r.paint(&[vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]], 0, &mut g);
         let mut cells = r.pieces(&mut g);
         cells.repair(&mut g, None);
         let rings = cells.trace(&mut g).unwrap();

@@ -103,7 +103,7 @@ impl Quality {
         let (w, h) = ((b[2] - ox + 3.0) as usize, (b[3] - oy + 3.0) as usize);
         let mut raster = Raster::new(w, h);
         let mut g = Groups::new(1);
-        raster.paint(&s, 0, &mut g, None);
+        raster.paint(&s, 0, &mut g);
         let mut cells = raster.pieces(&mut g);
         cells.repair(&mut g, None);
         let comps = cells.trace(&mut g).expect("a clean lattice");
