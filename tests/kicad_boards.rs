@@ -192,6 +192,17 @@ fn every_copper_layer_of_both_boards_imports_validly() {
         };
         let import = import_kicad(&text, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(import.layers.len(), layers.len());
+        // The outline's lattice and the layers run in parallel: one thread gives the same.
+        let alone = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| import_kicad(&text, &opts).unwrap());
+        assert!(alone.layers == import.layers, "{name}: 1 thread differs");
+        assert!(
+            alone.report == import.report,
+            "{name}: 1 thread reports differently"
+        );
         for (layer, layout) in &import.layers {
             validate_layout(layout).unwrap_or_else(|e| panic!("{name} {layer}: {e}"));
             assert!(!layout.features().is_empty(), "{name} {layer}: no copper");
