@@ -7,6 +7,12 @@
 //! quarter-cell lattice (exact integer booleans), [`repair`] makes every lattice point clean
 //! (merging nets that touch, filling pinches) and [`trace`] turns the pieces into rings;
 //! [`report`] is what the import tells.
+//!
+//! The outline's lattice (its pieces, repaired and traced into the domain) and the layers'
+//! painting need nothing of each other, so they run side by side, and the layers in parallel;
+//! each layer is then clipped to the outline, repaired, traced and validated. The result does
+//! not depend on the number of threads: union-find joins only merge, so the groups they reach
+//! are the same in any order, and every layer is painted in the file's order.
 
 mod board;
 mod octilinear;
