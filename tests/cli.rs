@@ -534,11 +534,9 @@ fn mesh_check_tree_bench_and_batch_read_kicad_boards() {
     let d = scratch("kicad-mesh");
     std::fs::copy(kicad_board("v8_curves.kicad_pcb"), d.join("k.kicad_pcb")).unwrap();
     std::fs::write(d.join("g.geojson"), GOOD).unwrap();
-    let grid = ["--grid", "50um"];
-    let (code, _, err) = run(bin()
-        .current_dir(&d)
-        .args(["mesh", "k.kicad_pcb", "-o", "k.msh"])
-        .args(grid));
+    // Every command on the board's 50 µm grid.
+    let on_grid = |args: &[&str]| run(bin().current_dir(&d).args(args).args(["--grid", "50um"]));
+    let (code, _, err) = on_grid(&["mesh", "k.kicad_pcb", "-o", "k.msh"]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("KiCad board (version 20240108)"), "{err}");
     assert!(
@@ -546,39 +544,27 @@ fn mesh_check_tree_bench_and_batch_read_kicad_boards() {
         "{err}"
     );
     assert!(d.join("k.msh").exists());
-    let (code, _, err) = run(bin()
-        .current_dir(&d)
-        .args([
-            "mesh",
-            "k.kicad_pcb",
-            "-o",
-            "two.msh",
-            "--layer",
-            "F.Cu",
-            "--layer",
-            "In2.Cu",
-        ])
-        .args(grid));
+    let (code, _, err) = on_grid(&[
+        "mesh",
+        "k.kicad_pcb",
+        "-o",
+        "two.msh",
+        "--layer",
+        "F.Cu",
+        "--layer",
+        "In2.Cu",
+    ]);
     assert_eq!(code, 0, "{err}");
     assert!(d.join("two-F.Cu.msh").exists() && d.join("two-In2.Cu.msh").exists());
     // --net keeps one net and says what it left out.
-    let (code, _, err) = run(bin()
-        .current_dir(&d)
-        .args(["mesh", "k.kicad_pcb", "-o", "gnd.msh", "--net", "GND"])
-        .args(grid));
+    let (code, _, err) = on_grid(&["mesh", "k.kicad_pcb", "-o", "gnd.msh", "--net", "GND"]);
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("left out by --net"), "{err}");
-    let (code, out, _) = run(bin()
-        .current_dir(&d)
-        .args(["check", "k.kicad_pcb", "g.geojson", "--layer", "B.Cu"])
-        .args(grid));
+    let (code, out, _) = on_grid(&["check", "k.kicad_pcb", "g.geojson", "--layer", "B.Cu"]);
     assert_eq!(code, 0);
     assert!(out.contains("k.kicad_pcb [B.Cu]: OK: 1 features"), "{out}");
     assert!(out.contains("g.geojson: OK"), "{out}");
-    let (code, _, err) = run(bin()
-        .current_dir(&d)
-        .args(["tree", "k.kicad_pcb", "-o", "k.tree", "--threads", "1"])
-        .args(grid));
+    let (code, _, err) = on_grid(&["tree", "k.kicad_pcb", "-o", "k.tree", "--threads", "1"]);
     assert_eq!(code, 0, "{err}");
     assert!(
         std::fs::read_to_string(d.join("k.tree"))
@@ -587,16 +573,15 @@ fn mesh_check_tree_bench_and_batch_read_kicad_boards() {
             .count()
             > 100
     );
-    let (code, out, err) = run(bin()
-        .current_dir(&d)
-        .args(["bench", "k.kicad_pcb", "--repeat", "1", "--json"])
-        .args(grid));
+    let (code, out, err) = on_grid(&["bench", "k.kicad_pcb", "--repeat", "1", "--json"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("\"leaves\""), "{out}");
-    let (code, out, err) = run(bin()
-        .current_dir(&d)
-        .args(["mesh", "k.kicad_pcb", "g.geojson", "--out-dir", "out"])
-        .args(grid));
+    assert!(out.contains("\"kicad_import\":true"), "{out}");
+    // The table says what its parse line is.
+    let (code, out, err) = on_grid(&["bench", "k.kicad_pcb", "--repeat", "1"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("(the KiCad import"), "{out}");
+    let (code, out, err) = on_grid(&["mesh", "k.kicad_pcb", "g.geojson", "--out-dir", "out"]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("2 of 2 boards meshed"), "{out}");
     assert_eq!(files_in(&d.join("out")), vec!["g.msh", "k.msh"]);

@@ -93,6 +93,8 @@ pub struct Phases {
     pub total: f64,
     /// The validation ran on a thread of its own beside the build and the balance.
     pub validate_beside: bool,
+    /// The input was a KiCad board: `parse` is its import, which validates what it makes.
+    pub kicad_import: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub write: Option<f64>,
     /// The linear engine's mesh phase, pass by pass.
@@ -147,6 +149,7 @@ impl Phases {
             mesh: med(&|p| p.mesh),
             total: med(&|p| p.total),
             validate_beside: runs.iter().any(|p| p.validate_beside),
+            kicad_import: runs.iter().any(|p| p.kicad_import),
             write,
             mesh_passes,
         }
@@ -389,6 +392,7 @@ impl Job {
         check_size(layout)?;
         let mut p = Phases {
             parse: loaded.secs[0],
+            kicad_import: loaded.layer.is_some(),
             validate: loaded.secs[1],
             ..Phases::default()
         };
@@ -555,10 +559,12 @@ impl BenchReport {
             ("mesh", s.mesh),
             ("total", s.total),
         ] {
-            let beside = if name == "validate" && s.validate_beside {
-                "  (on its own thread, beside build and balance)"
-            } else {
-                ""
+            let beside = match name {
+                "validate" if s.validate_beside => {
+                    "  (on its own thread, beside build and balance)"
+                }
+                "parse" if s.kicad_import => "  (the KiCad import, its own validation included)",
+                _ => "",
             };
             out += &format!(
                 "  {name:9} {:>10.4} s  {:>5.1}%{beside}\n",
