@@ -183,9 +183,7 @@ impl Cells {
         }
         done
     }
-}
 
-impl Cells {
     /// True if the four cells around lattice point (x, y) are whole pieces of one raw group
     /// id: all eight sectors covered, nothing to join, clean (most points of a board).
     #[inline]
