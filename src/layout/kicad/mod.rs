@@ -378,10 +378,9 @@ struct PaintedLayer {
     names: Vec<String>,
     groups: Groups,
     cells: Cells,
-    /// Per converted item: its index in the board's items, what painting did (the outline
-    /// comes in [`finish_layer`]), how it came through, and the lattice cells its quarters may
-    /// lie in (x0, x1, y0, y1, inclusive).
-    items: Vec<(usize, octilinear::Painted, Fidelity, Option<[usize; 4]>)>,
+    /// Per converted item: its index in the board's items, what painting its shapes did (the
+    /// outline comes in [`finish_layer`]), and how it came through.
+    items: Vec<(usize, octilinear::Painted, Fidelity)>,
 }
 
 /// Paints layer `li`'s copper (the nets `opts` keeps) on a `w` × `h` lattice and makes its
@@ -428,26 +427,13 @@ fn paint_layer(
         });
         let mut total = octilinear::Painted::default();
         let mut how = Fidelity::Exact;
-        let mut bbox: Option<[usize; 4]> = None;
         for s in &item.shapes {
             let us: Vec<Vec<[f64; 2]>> =
                 s.iter().map(|r| r.iter().map(to_units).collect()).collect();
             how = how.max(fidelity(&us));
-            let p = raster.paint(&us, id, &mut groups);
-            total.quarters += p.quarters;
-            total.past |= p.past;
-            if let Some(b) = cell_bounds(&us, w, h) {
-                bbox = Some(bbox.map_or(b, |a| {
-                    [
-                        a[0].min(b[0]),
-                        a[1].max(b[1]),
-                        a[2].min(b[2]),
-                        a[3].max(b[3]),
-                    ]
-                }));
-            }
+            total.add(raster.paint(&us, id, &mut groups));
         }
-        items.push((ii, total, how, bbox));
+        items.push((ii, total, how));
     }
     lr.left_out_nets = left_out.len();
     let cells = raster.pieces(&mut groups);
@@ -459,26 +445,6 @@ fn paint_layer(
         cells,
         items,
     }
-}
-
-/// The lattice cells (x0, x1, y0, y1, inclusive) in which the quarters `rings` cover may lie,
-/// a cell wider on every side; `None` if that misses the lattice.
-fn cell_bounds(rings: &[Vec<[f64; 2]>], w: usize, h: usize) -> Option<[usize; 4]> {
-    let pts = rings.iter().flatten();
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in pts {
-        for a in 0..2 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
-    let span = |a: usize, n: usize| {
-        let (l, h) = (lo[a].floor() - 1.0, hi[a].floor() + 1.0);
-        (l.is_finite() && h >= 0.0 && l <= n as f64 - 1.0)
-            .then(|| (l.max(0.0) as usize, (h as usize).min(n - 1)))
-    };
-    let ((x0, x1), (y0, y1)) = (span(0, w)?, span(1, h)?);
-    Some([x0, x1, y0, y1])
 }
 
 /// Per lattice row, the runs of cells not wholly inside the outline: an item whose cells miss
@@ -541,7 +507,7 @@ fn finish_layer(
         items,
     } = p;
     let (w, h) = (cells.w, cells.h);
-    for &(ii, painted, how, bbox) in &items {
+    for &(ii, painted, how) in &items {
         let item = &board.items[ii];
         *lr.shapes_by_kind.entry(item.kind.to_owned()).or_default() += 1;
         match how {
@@ -551,7 +517,7 @@ fn finish_layer(
         }
         // Only an item near the outline's boundary can have quarters outside it.
         let outside = painted.past
-            || bbox.is_some_and(|b| partial.any_in(b))
+            || painted.cells.is_some_and(|b| partial.any_in(b))
                 && item.shapes.iter().any(|s| {
                     let us: Vec<Vec<[f64; 2]>> =
                         s.iter().map(|r| r.iter().map(to_units).collect()).collect();

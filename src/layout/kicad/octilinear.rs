@@ -117,18 +117,46 @@ pub(crate) struct Painted {
     /// outline; what it covers inside the lattice but outside the outline is told apart
     /// once the outline is known ([`reaches_outside`]).
     pub(crate) past: bool,
+    /// The lattice cells its quarters may lie in (x0, x1, y0, y1, inclusive; a cell wider
+    /// on every side than its bounding box), `None` if that misses the lattice.
+    pub(crate) cells: Option<[usize; 4]>,
+}
+
+impl Painted {
+    /// What painting this and then `other` did.
+    pub(crate) fn add(&mut self, other: Painted) {
+        self.quarters += other.quarters;
+        self.past |= other.past;
+        self.cells = match (self.cells, other.cells) {
+            (Some(a), Some(b)) => Some([
+                a[0].min(b[0]),
+                a[1].max(b[1]),
+                a[2].min(b[2]),
+                a[3].max(b[3]),
+            ]),
+            (a, b) => a.or(b),
+        };
+    }
+}
+
+/// The cells `i` of `0..n` within a cell of `[lo, hi]`, inclusive, if any.
+fn cell_span(lo: f64, hi: f64, n: usize) -> Option<(usize, usize)> {
+    let (l, h) = (lo.floor() - 1.0, hi.floor() + 1.0);
+    (l.is_finite() && h >= 0.0 && l <= n as f64 - 1.0)
+        .then(|| (l.max(0.0) as usize, (h as usize).min(n - 1)))
 }
 
 /// Calls `covered(cell, quarter bit)` for every quarter of a `w` × `h` lattice whose centroid
-/// the even-odd fill of `rings` (unit coordinates) holds; true if the rings reach past the
-/// lattice by more than a sample's offset (the lattice is the outline's bounding box, so that
-/// is reaching outside the outline).
+/// the even-odd fill of `rings` (unit coordinates) holds; returns what that painted besides
+/// the quarters: whether the rings reach past the lattice by more than a sample's offset (the
+/// lattice is the outline's bounding box, so that is reaching outside the outline), and the
+/// cells the quarters may lie in.
 fn covered_quarters(
     rings: &[Vec<[f64; 2]>],
     w: usize,
     h: usize,
     mut covered: impl FnMut(usize, u8),
-) -> bool {
+) -> Painted {
     let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
     for r in rings {
@@ -140,14 +168,20 @@ fn covered_quarters(
         }
     }
     let m = 1.0 / 6.0;
-    let past = xlo < -m || ylo < -m || xhi > w as f64 + m || yhi > h as f64 + m;
+    let reach = Painted {
+        quarters: 0,
+        past: xlo < -m || ylo < -m || xhi > w as f64 + m || yhi > h as f64 + m,
+        cells: cell_span(xlo, xhi, w)
+            .zip(cell_span(ylo, yhi, h))
+            .map(|((x0, x1), (y0, y1))| [x0, x1, y0, y1]),
+    };
     if !(ylo.is_finite() && yhi.is_finite()) || yhi < 0.0 || ylo > h as f64 {
-        return past;
+        return reach;
     }
     let j0 = ylo.floor().max(0.0) as usize;
     let j1 = (yhi.floor().max(0.0) as usize).min(h.saturating_sub(1));
     if j0 > j1 {
-        return past;
+        return reach;
     }
     let nrows = 3 * (j1 - j0 + 1);
     let mut xs: Vec<Vec<f64>> = vec![Vec::new(); nrows];
@@ -197,7 +231,7 @@ fn covered_quarters(
             }
         }
     }
-    past
+    reach
 }
 
 /// True if the even-odd fill of `rings` covers a quarter that `limit` (cell masks of the
@@ -243,7 +277,7 @@ impl Raster {
     ) -> Painted {
         let mut quarters = 0;
         let owner = &mut self.owner;
-        let past = covered_quarters(rings, self.w, self.h, |cell, bit| {
+        let reach = covered_quarters(rings, self.w, self.h, |cell, bit| {
             quarters += 1;
             let q = 4 * cell + bit_index(bit);
             let o = owner[q];
@@ -253,7 +287,7 @@ impl Raster {
                 groups.union(o, id);
             }
         });
-        Painted { quarters, past }
+        Painted { quarters, ..reach }
     }
 
     /// Turns quarters into pieces, one net group per cell: groups whose pieces share a cell
