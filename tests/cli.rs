@@ -466,6 +466,33 @@ fn check_and_bench_report() {
     assert!(out.contains("    fill"), "{out}");
 }
 
+/// Reports to a reader that has gone (`mortonmesh bench b.geojson | head -1`) are dropped, not
+/// a panic (exit 101): the command's own result stands.
+#[test]
+fn closed_stdout_and_stderr_are_not_a_panic() {
+    let d = scratch("closed");
+    std::fs::write(d.join("b.geojson"), GOOD).unwrap();
+    for args in [
+        &["bench", "b.geojson", "--repeat", "1"][..],
+        &["check", "b.geojson"],
+        &["mesh", "b.geojson", "-o", "b.msh"],
+        &["mesh", "b.geojson", "--out-dir", "out"],
+        &[],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader); // every write to the pipe now fails (EPIPE)
+        let status = bin()
+            .current_dir(&d)
+            .args(args)
+            .stdout(writer.try_clone().unwrap())
+            .stderr(writer)
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(0), "{args:?}");
+    }
+    assert!(d.join("b.msh").is_file() && d.join("board.msh").is_file());
+}
+
 #[test]
 fn usage_errors_exit_2_and_missing_files_exit_1() {
     let (code, _, _) = run(bin().args(["mesh"]));

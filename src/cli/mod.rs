@@ -1,5 +1,22 @@
 //! The command line: argument parsing, the subcommands and their reports.
 
+/// `println!` that does not panic when stdout is closed (`mortonmesh bench … | head -1`): a
+/// report nobody reads is not an error, and what the command wrote to files stands.
+macro_rules! stdout {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `eprintln!` that does not panic when stderr is closed (see `stdout!`).
+macro_rules! stderr {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 mod pipeline;
 
 use std::io::{IsTerminal, Write};
@@ -315,7 +332,7 @@ pub fn main() -> i32 {
             let layout = mortonmesh::board(size_log2, components, seed);
             match write_file_atomically(&output, |w| write_geojson(&layout, w)) {
                 Ok(()) => {
-                    eprintln!(
+                    stderr!(
                         "{}: {} features, {} edges on [0, {}]²",
                         output.display(),
                         layout.features().len(),
@@ -331,7 +348,7 @@ pub fn main() -> i32 {
 }
 
 fn usage(msg: &str) -> i32 {
-    eprintln!("mortonmesh: {msg}");
+    stderr!("mortonmesh: {msg}");
     2
 }
 
@@ -344,7 +361,7 @@ fn set_threads(threads: Option<usize>) -> Result<(), i32> {
             .num_threads(n)
             .build_global()
         {
-            eprintln!("mortonmesh: cannot start {n} threads: {e}");
+            stderr!("mortonmesh: cannot start {n} threads: {e}");
             return Err(1);
         }
     }
@@ -353,7 +370,7 @@ fn set_threads(threads: Option<usize>) -> Result<(), i32> {
 
 /// Prints a failure, prefixed with the file, and returns its exit status.
 fn report(file: &Path, f: &Failure) -> i32 {
-    eprintln!("{}: {}", file.display(), f);
+    stderr!("{}: {}", file.display(), f);
     f.exit_code()
 }
 
@@ -402,7 +419,7 @@ fn load(
 ) -> Result<Vec<Loaded>, Failure> {
     let (loaded, summary) = pipeline::load_all(input, kicad, when)?;
     if let (Some(s), false) = (summary, quiet) {
-        eprintln!("{}: {s}", input.display());
+        stderr!("{}: {s}", input.display());
     }
     Ok(loaded)
 }
@@ -453,7 +470,7 @@ fn run_single(
                     p.finish_and_clear();
                 }
                 if !quiet {
-                    eprintln!("{}", o.summary(&label(input, l)));
+                    stderr!("{}", o.summary(&label(input, l)));
                 }
             }
             Err(f) => {
@@ -483,7 +500,7 @@ fn run_import(input: &Path, output: Option<PathBuf>, kicad: &KicadArgs, quiet: b
             return report(&out, &Failure::Io(e));
         }
         if !quiet {
-            eprintln!(
+            stderr!(
                 "{}: {} features, {} edges, U = {}",
                 out.display(),
                 l.layout.features().len(),
@@ -506,9 +523,9 @@ fn run_sample() -> i32 {
     ];
     match job.run_text(SAMPLE, &targets, None) {
         Ok(o) => {
-            println!("meshed {SAMPLE_NAME}");
-            println!("{}", o.summary("  board"));
-            println!(
+            stdout!("meshed {SAMPLE_NAME}");
+            stdout!("{}", o.summary("  board"));
+            stdout!(
                 "wrote board.msh (Gmsh MSH 4.1) and board.svg; see `mortonmesh --help` for more"
             );
             0
@@ -528,7 +545,7 @@ fn run_batch(
     quiet: bool,
 ) -> i32 {
     if let Err(e) = std::fs::create_dir_all(dir) {
-        eprintln!("{}: {e}", dir.display());
+        stderr!("{}: {e}", dir.display());
         return 1;
     }
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
@@ -579,11 +596,11 @@ fn run_batch(
     let mut worst = 0;
     for (input, (rows, summary)) in inputs.iter().zip(&results) {
         if let (Some(s), false) = (summary, quiet) {
-            eprintln!("{}: {s}", input.display());
+            stderr!("{}: {s}", input.display());
         }
         for (name, r) in rows {
             match r {
-                Ok(o) if !quiet => eprintln!("{}", o.summary(name)),
+                Ok(o) if !quiet => stderr!("{}", o.summary(name)),
                 Ok(_) => {}
                 Err(f) => worst = worst.max(report(input, f)),
             }
@@ -632,7 +649,7 @@ fn run_check(inputs: &[PathBuf], kicad: &KicadArgs) -> i32 {
                 for l in &loaded {
                     let layout = &l.layout;
                     let polygons: usize = layout.features().iter().map(|f| f.polygons.len()).sum();
-                    println!(
+                    stdout!(
                         "{}: OK: {} features, {} polygons, {} edges, U = {} ({:.3} s)",
                         label(input, l),
                         layout.features().len(),
@@ -703,7 +720,7 @@ fn write_tree(
     });
     match written {
         Ok(()) => {
-            eprintln!("{}: {} leaves", output.display(), leaves.len());
+            stderr!("{}: {} leaves", output.display(), leaves.len());
             0
         }
         Err(e) => report(output, &Failure::Io(e)),
@@ -755,14 +772,14 @@ fn run_bench(
     let report = pipeline::BenchReport::new(job.engine, repeat, last, &med, text.len());
     if json {
         match serde_json::to_string(&report) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => stdout!("{s}"),
             Err(e) => {
-                eprintln!("mortonmesh: {e}");
+                stderr!("mortonmesh: {e}");
                 return 1;
             }
         }
     } else {
-        println!("{}", report.table());
+        stdout!("{}", report.table());
     }
     0
 }
