@@ -347,3 +347,22 @@ fn unit_square_domain() {
     let m = mesh_both(&tri);
     assert_eq!(area2(&m), 4);
 }
+
+#[test]
+fn a_tree_coarser_than_the_domain_is_refused() {
+    // The domain's boundary crosses the open interior of all four quadrants: a tree of just
+    // those is balanced but does not refine the layout's.
+    let l = Layout::empty(2)
+        .unwrap()
+        .with_domain(vec![Polygon::rect(1, 1, 3, 3)])
+        .unwrap();
+    let quadrants = mortonmesh::Key::ROOT.children().unwrap().to_vec();
+    let t = LinearTree::from_leaves(2, quadrants).unwrap();
+    assert!(t.is_balanced(Balance::Edge));
+    assert!(matches!(
+        Mesh::from_tree(&l, &t),
+        Err(mortonmesh::Error::InvalidTree(_))
+    ));
+    let fine = LinearTree::from_layout(&l).balance(Balance::Edge);
+    Mesh::from_tree(&l, &fine).unwrap().validate(&l).unwrap();
+}

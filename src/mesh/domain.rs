@@ -2,10 +2,11 @@
 //! inside it, what each leaf keeps, and which vertices are kept.
 //!
 //! The domain's boundary is recorded cell by cell like the features' (`boundary.rs`), and its
-//! labels (1 inside, 0 outside) run along Morton order like theirs (`labels.rs`). Its boundary
-//! refines only where it crosses the open interior of a square, so an axis-parallel stretch of
-//! it may run along the side of a coarse leaf: its records are matched to the leaf holding
-//! their cell, not only to an equal one. Leaves outside the domain are dropped at the count:
+//! labels (1 inside, 0 outside) run along Morton order like theirs (`labels.rs`), over the
+//! leaves of the domain's own quadtree ([`DomainTree`]), which every leaf of the layout's lies
+//! in. Its boundary refines only where it crosses the open interior of a square, so an
+//! axis-parallel stretch of it may run along the side of a coarse leaf: its records are matched
+//! to the leaf holding their cell, not only to an equal one. Leaves outside the domain are dropped at the count:
 //! they write no triangle and no edge. A vertex is kept if it lies in the closed domain, that
 //! is if a piece of a leaf touching it is inside: each such leaf marks the vertices it touches
 //! in their owners' masks before they are numbered, so they are numbered once, without gaps, in
@@ -14,14 +15,19 @@
 //! Only leaves near the domain's boundary or outside it are walked (`near_domain_boundary`):
 //! the rest are wholly inside with their neighbours, and keep everything.
 
+use std::borrow::Cow;
+
 use rayon::prelude::*;
 
+use crate::error::Error;
 use crate::key::Dir;
-use crate::mesh::boundary::{E, N, S, W};
+use crate::layout::geom::Layout;
+use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::fill::OWNED;
+use crate::mesh::links::{links, Links};
 use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
-use crate::slices::reset;
-use crate::tree::gallop;
+use crate::slices::for_overwrite;
+use crate::tree::{gallop, Balance, LinearTree};
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
@@ -31,41 +37,117 @@ const CUT: u8 = 16;
 /// ... along its SW–NE diagonal.
 const SLASH: u8 = 32;
 
-impl Ctx<'_> {
-    /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`].
-    /// `labels[i][1]` is the domain's label of leaf `i` (the E piece's for a cut cell).
-    pub(super) fn domain_sides(&self, recs: Records<'_>, labels: &[[u32; 2]], out: &mut Vec<u8>) {
-        reset(out, self.leaves.len(), 0);
-        out.par_chunks_mut(CHUNK)
-            .enumerate()
-            .for_each(|(ci, part)| {
-                let first = ci * CHUNK;
-                let mut c = recs.cursor(self.leaves[first]);
-                for (j, o) in part.iter_mut().enumerate() {
-                    let i = first + j;
-                    let k = self.leaves[i];
-                    let cut = recs
-                        .at(k, &mut c)
-                        .filter(|r| r.key == k)
-                        .and_then(|r| r.cut());
-                    *o = match cut {
-                        Some((slash, _, upper_inside)) => {
-                            let (lower, upper) = (!upper_inside as u8, upper_inside as u8);
-                            // A slash cell's lower piece touches S and E, a backslash cell's
-                            // S and W.
-                            let (e, w) = if slash {
-                                (lower, upper)
-                            } else {
-                                (upper, lower)
-                            };
-                            let bits = lower << S | e << E | upper << N | w << W;
-                            bits | CUT | if slash { SLASH } else { 0 }
-                        }
-                        None if labels[i][1] != 0 => 15,
-                        None => 0,
-                    };
+/// The domain's own quadtree (its boundary alone, edge-balanced), with its boundary records
+/// and its leaves labelled inside or outside: every tree of the layout refines it, so each of
+/// their leaves lies in one of its leaves, and inside where that does (or, for a unit cell the
+/// domain's boundary cuts, in the same pieces). It is small (its leaves follow the domain's
+/// boundary only), so labelling it costs little, where labelling the domain along the layout's
+/// own leaves was a second lane of their labels walk.
+pub(super) struct DomainTree<'a> {
+    ctx: Ctx<'a>,
+}
+
+impl DomainTree<'_> {
+    /// The tree of `only` (a layout of the domain alone), labelled from `cells`, the domain's
+    /// boundary records as a feature's; with, per leaf, the bits of [`Ctx::domain_sides`].
+    pub(super) fn new(only: &Layout, cells: Vec<CellInfo>) -> Result<(Self, Vec<u8>), Error> {
+        let tree = LinearTree::from_layout(only).balance(Balance::Edge);
+        let mut found = Links::default();
+        links(tree.leaves(), &mut found)?;
+        let Links { east, north, flags } = found;
+        let ctx = Ctx {
+            leaves: Cow::Owned(tree.into_leaves()),
+            cells,
+            domain: false,
+            east,
+            north,
+            flags,
+            dleaf: Vec::new(),
+            vused: Vec::new(),
+        };
+        // Its boundary runs along the sides of coarse leaves too (it refines only where it
+        // crosses a square's open interior): a record belongs to the leaf holding its cell.
+        let recs = Records {
+            cells: &ctx.cells,
+            containing: true,
+        };
+        let mut labels = Vec::new();
+        ctx.labels::<false>(recs, &mut labels, &mut Vec::new());
+        let mut c = 0;
+        let pieces = ctx
+            .leaves
+            .iter()
+            .zip(&labels)
+            .map(|(&k, label)| {
+                let cut = recs
+                    .at(k, &mut c)
+                    .filter(|r| r.key == k)
+                    .and_then(|r| r.cut());
+                match cut {
+                    Some((slash, _, upper_inside)) => {
+                        let (lower, upper) = (!upper_inside as u8, upper_inside as u8);
+                        // A slash cell's lower piece touches S and E, a backslash cell's
+                        // S and W.
+                        let (e, w) = if slash {
+                            (lower, upper)
+                        } else {
+                            (upper, lower)
+                        };
+                        let bits = lower << S | e << E | upper << N | w << W;
+                        bits | CUT | if slash { SLASH } else { 0 }
+                    }
+                    None if *label != 0 => 15,
+                    None => 0,
                 }
-            });
+            })
+            .collect();
+        Ok((DomainTree { ctx }, pieces))
+    }
+
+    /// The domain's boundary records, for reuse.
+    pub(super) fn into_cells(self) -> Vec<CellInfo> {
+        self.ctx.cells
+    }
+}
+
+impl Ctx<'_> {
+    /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`]:
+    /// those of the leaf of the domain's tree holding it (`pieces`, per leaf of `dtree`). An
+    /// error if a leaf holds more than one of them (the tree does not refine the layout's).
+    pub(super) fn domain_sides(
+        &self,
+        dtree: &DomainTree<'_>,
+        pieces: &[u8],
+        out: &mut Vec<u8>,
+    ) -> Result<(), Error> {
+        let dleaves = &dtree.ctx.leaves;
+        for_overwrite(out, self.leaves.len(), 0);
+        let refines = out
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(ci, part)| {
+                let first = ci * CHUNK;
+                // The last of the domain's leaves at or before a leaf holds it, if any does.
+                let mut c = dleaves.partition_point(|&d| d <= self.leaves[first]);
+                for (k, o) in self.leaves[first..].iter().zip(part.iter_mut()) {
+                    while c < dleaves.len() && dleaves[c] <= *k {
+                        c += 1;
+                    }
+                    match c.checked_sub(1) {
+                        Some(d) if dleaves[d].contains(*k) => *o = pieces[d],
+                        _ => return false,
+                    }
+                }
+                true
+            })
+            .reduce(|| true, |a, b| a && b);
+        if refines {
+            Ok(())
+        } else {
+            Err(Error::InvalidTree(
+                "the tree is not a refinement of the layout's".into(),
+            ))
+        }
     }
 
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the

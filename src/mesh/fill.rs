@@ -319,11 +319,11 @@ impl Ctx<'_> {
     /// keys' only if the tree was handed over) before the next wave's first leaf: the output
     /// grows into memory the inputs leave, and the peak is about the output, not the output
     /// plus everything the fill reads.
-    pub(super) fn fill<const N: usize>(
+    pub(super) fn fill(
         &mut self,
         layout: &Layout,
         plan: &mut Plan,
-        labels: &mut Vec<[u32; N]>,
+        labels: &mut Vec<u32>,
         mesh: &mut Mesh,
     ) {
         let n = self.leaves.len();
@@ -385,14 +385,10 @@ impl Ctx<'_> {
                 for (i, label) in (first..end).zip(&labs[first..end]) {
                     let cell = this.cell(i, &mut c);
                     let before = out.nt;
-                    if N == 1 {
-                        this.fill_leaf::<false>(
-                            i, cell, vbase, label[0], &material, shift, &mut out,
-                        );
+                    if this.domain {
+                        this.fill_leaf::<true>(i, cell, vbase, *label, &material, shift, &mut out);
                     } else {
-                        this.fill_leaf::<true>(
-                            i, cell, vbase, label[0], &material, shift, &mut out,
-                        );
+                        this.fill_leaf::<false>(i, cell, vbase, *label, &material, shift, &mut out);
                     }
                     if out.nt > before {
                         ls[leaf] = (toff[ci] + before) as u32;
@@ -537,7 +533,7 @@ impl Ctx<'_> {
             |bit| base + self.rank::<DOMAIN>(i, bit),
             |o, bit| self.index::<DOMAIN>(o, bit, vbase),
         );
-        let dom = self.dcells.as_ref().and_then(|_| self.leaf_domain(i));
+        let dom = if DOMAIN { self.leaf_domain(i) } else { None };
         emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
     }
 }

@@ -21,22 +21,22 @@ impl Ctx<'_> {
     /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
     /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
     ///
-    /// `recs` are the features' records, and (for a mesh domain) the domain's, whose labels
-    /// are then 1 inside the domain and 0 outside: one walk labels both, sharing the pushers.
+    /// `recs` are the features' records (or, for the domain's own tree, the domain's, whose
+    /// labels are then 1 inside and 0 outside).
     ///
     /// With `COUNT`, the walk also does the count pass ([`Ctx::count_leaf`], as if there were
     /// no domain) into `vbase` and returns the chunks' totals (else `vbase` is untouched, and
     /// none returned).
-    pub(super) fn labels<const N: usize, const COUNT: bool>(
+    pub(super) fn labels<const COUNT: bool>(
         &self,
-        recs: [Records<'_>; N],
-        lab: &mut Vec<[u32; N]>,
+        recs: Records<'_>,
+        lab: &mut Vec<u32>,
         vbase: &mut Vec<u32>,
     ) -> Vec<[u32; 4]> {
         const PLACEHOLDER: u32 = 1 << 31;
         let n = self.leaves.len();
         // The walk writes every label, and with COUNT every vertex base, before reading it.
-        for_overwrite(lab, n, [0; N]);
+        for_overwrite(lab, n, 0);
         // Per chunk, its slice of the vertex bases (empty slices when not counting).
         let vbs: Vec<&mut [u32]> = if COUNT {
             for_overwrite(vbase, n, 0);
@@ -53,37 +53,27 @@ impl Ctx<'_> {
                 let end = first + labs.len();
                 let mut done = bitvec::bitvec![0; labs.len()];
                 let mut table: Pushers = Vec::new();
-                let mut cursors = recs.map(|r| r.cursor(self.leaves[first]));
+                let mut cursor = recs.cursor(self.leaves[first]);
                 let mut t = [0u32; 4];
                 for j in 0..labs.len() {
                     let i = first + j;
-                    let k = self.leaves[i];
-                    let mut seeds = [None; N];
-                    for (s, seed) in seeds.iter_mut().enumerate() {
-                        let rec = recs[s].at(k, &mut cursors[s]);
-                        if COUNT && s == 0 {
-                            self.count_leaf(i, rec, &mut vb[j], &mut t);
-                        }
-                        *seed = rec.and_then(seed_labels);
+                    let rec = recs.at(self.leaves[i], &mut cursor);
+                    if COUNT {
+                        self.count_leaf(i, rec, &mut vb[j], &mut t);
                     }
-                    // A leaf neither seeded nor pushed within the chunk asks its pusher.
-                    let pushed = if !done[j] && seeds.iter().any(Option::is_none) {
-                        self.pusher(i).map(|p| {
-                            table.push(p);
-                            PLACEHOLDER | (table.len() as u32 - 1)
-                        })
-                    } else {
-                        None
-                    };
                     // The pieces touching the E and the N side.
-                    let (mut le, mut ln) = ([0u32; N], [0u32; N]);
-                    for s in 0..N {
-                        [le[s], ln[s]] = match seeds[s] {
-                            Some(seed) => seed,
-                            None if done[j] => [labs[j][s]; 2],
-                            None => [pushed.unwrap_or(0); 2], // 0: the leaf at the origin
-                        };
-                    }
+                    let [le, ln] = match rec.and_then(seed_labels) {
+                        Some(seed) => seed,
+                        None if done[j] => [labs[j]; 2],
+                        // A leaf neither seeded nor pushed within the chunk asks its pusher.
+                        None => {
+                            let l = self.pusher(i).map_or(0, |p| {
+                                table.push(p);
+                                PLACEHOLDER | (table.len() as u32 - 1)
+                            });
+                            [l; 2] // 0: the leaf at the origin
+                        }
+                    };
                     labs[j] = le;
                     for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
                         let t = t as usize;
@@ -97,21 +87,18 @@ impl Ctx<'_> {
             })
             .unzip();
         // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
-        let mut resolved: Vec<Vec<[u32; N]>> = Vec::with_capacity(tables.len());
+        let mut resolved: Vec<Vec<u32>> = Vec::with_capacity(tables.len());
         for table in &tables {
             let r = table
                 .iter()
                 .map(|&(m, piece)| {
                     let m = m as usize;
-                    std::array::from_fn(|s| {
-                        let v =
-                            Self::cut_piece(recs[s], self.leaves[m], piece).unwrap_or(lab[m][s]);
-                        if v & PLACEHOLDER != 0 {
-                            resolved[m / CHUNK][(v & !PLACEHOLDER) as usize][s]
-                        } else {
-                            v
-                        }
-                    })
+                    let v = Self::cut_piece(recs, self.leaves[m], piece).unwrap_or(lab[m]);
+                    if v & PLACEHOLDER != 0 {
+                        resolved[m / CHUNK][(v & !PLACEHOLDER) as usize]
+                    } else {
+                        v
+                    }
                 })
                 .collect();
             resolved.push(r);
@@ -119,11 +106,9 @@ impl Ctx<'_> {
         lab.par_chunks_mut(CHUNK)
             .zip(resolved.par_iter())
             .for_each(|(labs, r)| {
-                for l in labs.iter_mut() {
-                    for (s, v) in l.iter_mut().enumerate() {
-                        if *v & PLACEHOLDER != 0 {
-                            *v = r[(*v & !PLACEHOLDER) as usize][s];
-                        }
+                for v in labs.iter_mut() {
+                    if *v & PLACEHOLDER != 0 {
+                        *v = r[(*v & !PLACEHOLDER) as usize];
                     }
                 }
             });

@@ -25,6 +25,7 @@ mod links;
 pub(crate) mod locate;
 mod validate;
 
+use domain::DomainTree;
 use emit::input_sides;
 pub(crate) use emit::{emit_leaf, seed_labels, LeafDomain, LeafVertices, Sink, BORDER, FINER};
 use links::{links, Links};
@@ -112,8 +113,8 @@ struct Ctx<'a> {
     /// The features' boundary records (owned, so that the fill can give back the pages it has
     /// read for the last time; see [`Ctx::copper`]).
     cells: Vec<CellInfo>,
-    /// The mesh domain's boundary records, if the layout has a domain.
-    dcells: Option<Vec<CellInfo>>,
+    /// Whether the layout has a mesh domain (then `dleaf` and `vused` say what it keeps).
+    domain: bool,
     /// Leaf holding the cell east of / north of the leaf's SW corner, or NONE at the border.
     east: Vec<u32>,
     north: Vec<u32>,
@@ -160,14 +161,6 @@ impl Ctx<'_> {
             cells: &self.cells,
             containing: false,
         }
-    }
-
-    /// The mesh domain's boundary records, if there is a domain.
-    fn domain(&self) -> Option<Records<'_>> {
-        self.dcells.as_ref().map(|cells| Records {
-            cells,
-            containing: true,
-        })
     }
 }
 
@@ -295,12 +288,7 @@ impl Mesh {
         let mut ctx = Ctx {
             leaves,
             cells,
-            dcells: if dom_layout.is_some() {
-                Some(dcells)
-            } else {
-                scratch.dcells = dcells; // kept for the next call's domain
-                None
-            },
+            domain: dom_layout.is_some(),
             east,
             north,
             flags,
@@ -308,50 +296,39 @@ impl Mesh {
             vused: std::mem::take(&mut scratch.vused),
         };
 
-        // Labels along Morton order: [piece touching E side, piece touching N side]. With a
-        // domain, which pieces of each leaf lie inside it, from the domain's own labels.
-        // (One walk labels both.)
+        // Region labels along Morton order; the count pass runs in the same walk, as if there
+        // were no domain.
         let mut vbase = std::mem::take(&mut scratch.vbase);
-        let plan = match ctx.domain() {
-            None => {
-                // The count pass runs in the labels walk.
-                let totals =
-                    ctx.labels::<1, true>([ctx.copper()], &mut scratch.labels1, &mut vbase);
-                lap(&mut times.labels);
-                let mut plan = match ctx.plan_from(vbase, totals) {
-                    Ok(plan) => plan,
-                    Err(e) => return (Err(e), ctx.leaves),
-                };
-                lap(&mut times.counts);
-                ctx.fill(layout, &mut plan, &mut scratch.labels1, out);
-                plan
+        let mut totals = ctx.labels::<true>(ctx.copper(), &mut scratch.labels, &mut vbase);
+        lap(&mut times.labels);
+        if let Some(only) = layout.domain_only() {
+            // Which pieces of each leaf lie inside, from the domain's own quadtree, which this
+            // one refines; then the counts corrected where the domain changes them, and the
+            // vertices of the chunks near its boundary numbered again.
+            let (dtree, dpieces) = match DomainTree::new(&only, dcells) {
+                Ok(d) => d,
+                Err(e) => return (Err(e), ctx.leaves),
+            };
+            if let Err(e) = ctx.domain_sides(&dtree, &dpieces, &mut scratch.dsides) {
+                return (Err(e), ctx.leaves);
             }
-            Some(recs) => {
-                // The labels walk counts as if there were no domain; the domain's walk
-                // corrects the counts where it changes them, and the vertices of the chunks
-                // near its boundary are numbered again.
-                let mut totals =
-                    ctx.labels::<2, true>([ctx.copper(), recs], &mut scratch.labels2, &mut vbase);
-                lap(&mut times.labels);
-                ctx.domain_sides(recs, &scratch.labels2, &mut scratch.dsides);
-                let (mut dleaf, mut vused) = (
-                    std::mem::take(&mut ctx.dleaf),
-                    std::mem::take(&mut ctx.vused),
-                );
-                let touched =
-                    ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused, &mut totals);
-                (ctx.dleaf, ctx.vused) = (dleaf, vused);
-                lap(&mut times.domain);
-                ctx.number_vertices(&mut vbase, &mut totals, &touched);
-                let mut plan = match ctx.plan_from(vbase, totals) {
-                    Ok(plan) => plan,
-                    Err(e) => return (Err(e), ctx.leaves),
-                };
-                lap(&mut times.counts);
-                ctx.fill(layout, &mut plan, &mut scratch.labels2, out);
-                plan
-            }
+            dcells = dtree.into_cells();
+            let (mut dleaf, mut vused) = (
+                std::mem::take(&mut ctx.dleaf),
+                std::mem::take(&mut ctx.vused),
+            );
+            let touched = ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused, &mut totals);
+            (ctx.dleaf, ctx.vused) = (dleaf, vused);
+            lap(&mut times.domain);
+            ctx.number_vertices(&mut vbase, &mut totals, &touched);
+        }
+        scratch.dcells = dcells; // kept for the next call's domain
+        let mut plan = match ctx.plan_from(vbase, totals) {
+            Ok(plan) => plan,
+            Err(e) => return (Err(e), ctx.leaves),
         };
+        lap(&mut times.counts);
+        ctx.fill(layout, &mut plan, &mut scratch.labels, out);
         lap(&mut times.fill);
         // The buffers go back for the next call.
         scratch.vbase = plan.into_vbase();
@@ -363,9 +340,6 @@ impl Mesh {
             flags: ctx.flags,
         };
         scratch.cells = ctx.cells;
-        if let Some(d) = ctx.dcells {
-            scratch.dcells = d;
-        }
         (Ok(times), ctx.leaves)
     }
 }
@@ -399,8 +373,7 @@ pub(crate) struct MeshScratch {
     cells: Vec<CellInfo>,
     dcells: Vec<CellInfo>,
     links: Links,
-    labels1: Vec<[u32; 1]>,
-    labels2: Vec<[u32; 2]>,
+    labels: Vec<u32>,
     vbase: Vec<u32>,
     dsides: Vec<u8>,
     dleaf: Vec<u16>,
@@ -414,12 +387,11 @@ pub struct MeshTimes {
     pub records: f64,
     /// East and north links, finer and border flags.
     pub links: f64,
-    /// Region labels along Morton order (and the domain's, in the same walk), and the per-leaf
+    /// Region labels along Morton order, and the per-leaf
     /// counts too (they need nothing the labels walk does not have).
     pub labels: f64,
-    /// With a domain: which pieces of each leaf and which vertices are inside it, and the
-    /// counts corrected where it changes them (its labels are in `labels`, walked with the
-    /// features').
+    /// With a domain: its own quadtree, built and labelled; which pieces of each leaf and
+    /// which vertices are inside it; and the counts corrected where it changes them.
     pub domain: f64,
     /// The prefix sums of the counts (and with a domain the numbering of the kept vertices).
     pub counts: f64,
