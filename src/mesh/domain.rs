@@ -16,6 +16,7 @@
 //! the rest are wholly inside with their neighbours, and keep everything.
 
 use std::borrow::Cow;
+use std::ops::Range;
 
 use rayon::prelude::*;
 
@@ -26,8 +27,8 @@ use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::fill::OWNED;
 use crate::mesh::links::{links, Links};
 use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
-use crate::slices::for_overwrite;
-use crate::tree::{gallop, Balance, LinearTree};
+use crate::slices::{for_overwrite, split_slices};
+use crate::tree::{gallop, lower_bound_from, Balance, LinearTree};
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
@@ -112,42 +113,52 @@ impl DomainTree<'_> {
 
 impl Ctx<'_> {
     /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`]:
-    /// those of the leaf of the domain's tree holding it (`pieces`, per leaf of `dtree`). An
-    /// error if a leaf holds more than one of them (the tree does not refine the layout's).
+    /// those of the leaf of the domain's tree holding it (`pieces`, per leaf of `dtree`).
+    /// Returns the runs of leaves (index ranges) not wholly inside; an error if a leaf holds
+    /// more than one of the domain tree's (the tree does not refine the layout's).
     pub(super) fn domain_sides(
         &self,
         dtree: &DomainTree<'_>,
         pieces: &[u8],
         out: &mut Vec<u8>,
-    ) -> Result<(), Error> {
-        let dleaves = &dtree.ctx.leaves;
-        for_overwrite(out, self.leaves.len(), 0);
-        let refines = out
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .map(|(ci, part)| {
-                let first = ci * CHUNK;
-                // The last of the domain's leaves at or before a leaf holds it, if any does.
-                let mut c = dleaves.partition_point(|&d| d <= self.leaves[first]);
-                for (k, o) in self.leaves[first..].iter().zip(part.iter_mut()) {
-                    while c < dleaves.len() && dleaves[c] <= *k {
-                        c += 1;
-                    }
-                    match c.checked_sub(1) {
-                        Some(d) if dleaves[d].contains(*k) => *o = pieces[d],
-                        _ => return false,
-                    }
-                }
-                true
+    ) -> Result<Vec<Range<usize>>, Error> {
+        const PART: usize = 256;
+        let (leaves, dleaves) = (&self.leaves[..], &dtree.ctx.leaves[..]);
+        // Where each of the domain tree's leaves starts among the leaves: the first leaf not
+        // below it. A leaf holding it (an ancestor) would be just before.
+        let mut starts: Vec<usize> = dleaves
+            .par_chunks(PART)
+            .flat_map_iter(|part| {
+                let mut at = leaves.partition_point(|&k| k < part[0]);
+                part.iter().map(move |&d| {
+                    at = lower_bound_from(leaves, at, d);
+                    at
+                })
             })
-            .reduce(|| true, |a, b| a && b);
-        if refines {
-            Ok(())
-        } else {
-            Err(Error::InvalidTree(
+            .collect();
+        let coarser = starts
+            .par_iter()
+            .zip(dleaves)
+            .any(|(&s, &d)| s > 0 && leaves[s - 1].is_ancestor_of(d));
+        if coarser {
+            return Err(Error::InvalidTree(
                 "the tree is not a refinement of the layout's".into(),
-            ))
+            ));
         }
+        starts.push(leaves.len());
+        let runs: Vec<Range<usize>> = starts.windows(2).map(|w| w[0]..w[1]).collect();
+        for_overwrite(out, leaves.len(), 0);
+        let lens: Vec<usize> = runs.iter().map(|r| r.len()).collect();
+        split_slices(out, &lens)
+            .into_par_iter()
+            .zip(pieces)
+            .for_each(|(part, &p)| part.fill(p));
+        Ok(runs
+            .into_iter()
+            .zip(pieces)
+            .filter(|(_, &p)| p & 15 != 15)
+            .map(|(r, _)| r)
+            .collect())
     }
 
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
@@ -165,11 +176,12 @@ impl Ctx<'_> {
     pub(super) fn domain_leaves(
         &self,
         dsides: &[u8],
+        outside: &[Range<usize>],
         out: &mut Vec<u16>,
         used: &mut Vec<u8>,
         totals: &mut [[u32; 4]],
     ) -> Vec<bool> {
-        let slow = self.near_domain_boundary(dsides);
+        let slow = self.near_domain_boundary(outside);
         // Every leaf as if wholly inside with its neighbours, in one write ...
         let inside: [u16; 256] =
             std::array::from_fn(|f| LeafDomain::INSIDE.across_unless_border(f as u8).pack());
@@ -239,40 +251,37 @@ impl Ctx<'_> {
 
     /// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than
     /// "wholly inside, and so are the leaves across its E and N sides": those not wholly
-    /// inside, and the leaves across their W and S sides (whose E or N side they touch).
-    fn near_domain_boundary(&self, dsides: &[u8]) -> Vec<u32> {
-        let n = self.leaves.len() as u32;
-        let mut slow: Vec<u32> = dsides
-            .par_chunks(CHUNK)
-            .enumerate()
-            .flat_map_iter(|(ci, part)| {
-                let first = (ci * CHUNK) as u32;
-                let not_inside = part.iter().enumerate().filter(|(_, &d)| d & 15 != 15);
-                not_inside.map(move |(j, _)| first + j as u32)
-            })
+    /// inside (the runs `outside`), and the leaves across their W and S sides (whose E or N
+    /// side they touch).
+    fn near_domain_boundary(&self, outside: &[Range<usize>]) -> Vec<u32> {
+        let n = self.leaves.len();
+        let found: Vec<usize> = outside
+            .par_iter()
+            .flat_map_iter(|r| r.clone())
             .flat_map_iter(|j| {
-                let k = self.leaves[j as usize];
+                let k = self.leaves[j];
                 let first = k.first_cell();
                 // The leaf across the W (S) side at its lower (west) end; where it is finer,
                 // the side's other leaf is the one north (east) of it.
                 let across = |d: Dir, next: &[u32]| {
-                    let m = first
-                        .neighbour(d)
-                        .map(|c| gallop(&self.leaves, j as usize, c));
+                    let m = first.neighbour(d).map(|c| gallop(&self.leaves, j, c));
                     let other = m
                         .filter(|&m| self.leaves[m].level() > k.level())
-                        .and_then(|m| next.get(m).copied())
+                        .and_then(|m| next.get(m).map(|&o| o as usize))
                         .filter(|&o| o < n);
-                    [m.map(|m| m as u32), other]
+                    [m, other]
                 };
                 let [w0, w1] = across(Dir::W, &self.north);
                 let [s0, s1] = across(Dir::S, &self.east);
                 [Some(j), w0, w1, s0, s1].into_iter().flatten()
             })
             .collect();
-        slow.par_sort_unstable();
-        slow.dedup();
-        slow
+        // Sorted and without repeats, through a bit per leaf.
+        let mut marked = bitvec::bitvec![0; n];
+        for j in found {
+            marked.set(j, true);
+        }
+        marked.iter_ones().map(|j| j as u32).collect()
     }
 
     /// What the domain does at leaf `i`, from the pieces' sides of it and of the leaves across

@@ -309,15 +309,22 @@ impl Mesh {
                 Ok(d) => d,
                 Err(e) => return (Err(e), ctx.leaves),
             };
-            if let Err(e) = ctx.domain_sides(&dtree, &dpieces, &mut scratch.dsides) {
-                return (Err(e), ctx.leaves);
-            }
+            let outside = match ctx.domain_sides(&dtree, &dpieces, &mut scratch.dsides) {
+                Ok(runs) => runs,
+                Err(e) => return (Err(e), ctx.leaves),
+            };
             dcells = dtree.into_cells();
             let (mut dleaf, mut vused) = (
                 std::mem::take(&mut ctx.dleaf),
                 std::mem::take(&mut ctx.vused),
             );
-            let touched = ctx.domain_leaves(&scratch.dsides, &mut dleaf, &mut vused, &mut totals);
+            let touched = ctx.domain_leaves(
+                &scratch.dsides,
+                &outside,
+                &mut dleaf,
+                &mut vused,
+                &mut totals,
+            );
             (ctx.dleaf, ctx.vused) = (dleaf, vused);
             lap(&mut times.domain);
             ctx.number_vertices(&mut vbase, &mut totals, &touched);

@@ -61,6 +61,21 @@ pub(crate) fn gallop(leaves: &[Key], hint: usize, cell: Key) -> usize {
     }
 }
 
+/// The first index at or after `from` whose key is not below `key`, in a sorted slice whose
+/// keys before `from` all are: galloping forward from `from`, O(log distance).
+#[inline]
+pub(crate) fn lower_bound_from(keys: &[Key], from: usize, key: Key) -> usize {
+    let n = keys.len();
+    let (mut lo, mut step) = (from, 1);
+    // keys[..lo] are below `key`.
+    while lo + step <= n && keys[lo + step - 1] < key {
+        lo += step;
+        step *= 2;
+    }
+    let hi = (lo + step).min(n);
+    lo + keys[lo..hi].partition_point(|&k| k < key)
+}
+
 /// Children of a quadrant touching the side (or corner) that faces direction `d`, in Morton
 /// order: the W side holds children SW and NW, and so on.
 const fn facing_children(d: Dir) -> &'static [u32] {
