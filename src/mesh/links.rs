@@ -1,7 +1,8 @@
 //! The links pass: each leaf finds the leaves holding the cells just east and just north of
-//! its lower-left corner (galloping search from its own index). That tells it whether its E and
-//! N sides are finer, and it tells a coarser neighbour, always a later leaf, that *its* W or S
-//! side is finer, so no leaf searches west or south.
+//! its lower-left corner (searching forward from its own index: a count without branches over
+//! the next few leaves, which hold the cell about half the time, else a galloping search).
+//! That tells it whether its E and N sides are finer, and it tells a coarser neighbour, always
+//! a later leaf, that *its* W or S side is finer, so no leaf searches west or south.
 //!
 //! (Deriving the links top-down from the parents' instead, each quadrant's found once, was
 //! measured slower: the searches are short already, and the time is in the memory traffic.)
@@ -13,7 +14,7 @@ use crate::key::{Dir, Key};
 use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::{BORDER, CHUNK, FINER, NONE};
 use crate::slices::{for_overwrite, reset};
-use crate::tree::gallop;
+use crate::tree::gallop_forward;
 
 /// What the links pass finds, per leaf.
 #[derive(Debug, Default)]
@@ -66,7 +67,7 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                         } else if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
                             i as u32 + 2
                         } else {
-                            gallop(leaves, i, cell) as u32
+                            gallop_forward(leaves, i, cell) as u32
                         };
                     }
                 }

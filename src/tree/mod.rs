@@ -61,6 +61,21 @@ pub(crate) fn gallop(leaves: &[Key], hint: usize, cell: Key) -> usize {
     }
 }
 
+/// [`gallop`] for a cell after `leaves[from]`, which is usually held by one of the next few
+/// leaves: those are counted without a branch (the neighbours' links are mostly that short, and
+/// a galloping search's branches are what costs there).
+#[inline]
+pub(crate) fn gallop_forward(leaves: &[Key], from: usize, cell: Key) -> usize {
+    const NEAR: usize = 8;
+    match leaves.get(from + NEAR) {
+        Some(&k) if k > cell => {
+            let near = &leaves[from + 1..from + NEAR];
+            from + near.iter().map(|&k| (k <= cell) as usize).sum::<usize>()
+        }
+        _ => gallop(leaves, from, cell),
+    }
+}
+
 /// The first index at or after `from` whose key is not below `key`, in a sorted slice whose
 /// keys before `from` all are: galloping forward from `from`, O(log distance).
 #[inline]
@@ -419,5 +434,23 @@ mod tests {
         // From a small leaf, west: the larger leaf.
         let i = t.find(c[0]).unwrap();
         assert_eq!(t.neighbours(i, Dir::W).as_slice(), &[0]);
+    }
+
+    #[test]
+    fn the_searches_agree_with_a_plain_binary_search() {
+        // Leaves of a uniform tree of level 3, with every cell of level 3 as target: holders
+        // from the next leaf to the last, so both sides of gallop_forward's near window.
+        let t = uniform(3);
+        let leaves = t.leaves();
+        for from in 0..leaves.len() {
+            for &cell in &leaves[from..] {
+                let cell = cell.first_cell();
+                let want = leaves.partition_point(|&k| k <= cell) - 1;
+                assert_eq!(gallop(leaves, from, cell), want);
+                assert_eq!(gallop_forward(leaves, from, cell), want);
+                let lower = leaves.partition_point(|&k| k < cell);
+                assert_eq!(lower_bound_from(leaves, from.min(lower), cell), lower);
+            }
+        }
     }
 }
