@@ -6,8 +6,8 @@
 //! leaves of the domain's own quadtree ([`DomainTree`]), which every leaf of the layout's lies
 //! in. Its boundary refines only where it crosses the open interior of a square, so an
 //! axis-parallel stretch of it may run along the side of a coarse leaf: its records are matched
-//! to the leaf holding their cell, not only to an equal one. Leaves outside the domain are dropped at the count:
-//! they write no triangle and no edge. A vertex is kept if it lies in the closed domain, that
+//! to the leaf holding their cell, not only to an equal one. Leaves outside the domain are
+//! dropped at the count: they write no triangle and no edge. A vertex is kept if it lies in the closed domain, that
 //! is if a piece of a leaf touching it is inside: each such leaf marks the vertices it touches
 //! in their owners' masks before they are numbered, so they are numbered once, without gaps, in
 //! the order they would have without a domain. The labels walk counts the triangles and edges
@@ -44,11 +44,11 @@ const SLASH: u8 = 32;
 /// domain's boundary cuts, in the same pieces). It is small (its leaves follow the domain's
 /// boundary only), so labelling it costs little, where labelling the domain along the layout's
 /// own leaves was a second lane of their labels walk.
-pub(super) struct DomainTree<'a> {
-    ctx: Ctx<'a>,
+pub(super) struct DomainTree {
+    ctx: Ctx<'static>,
 }
 
-impl DomainTree<'_> {
+impl DomainTree {
     /// The tree of `only` (a layout of the domain alone), labelled from `cells`, the domain's
     /// boundary records as a feature's; with, per leaf, the bits of [`Ctx::domain_sides`].
     pub(super) fn new(only: &Layout, cells: Vec<CellInfo>) -> Result<(Self, Vec<u8>), Error> {
@@ -118,7 +118,7 @@ impl Ctx<'_> {
     /// more than one of the domain tree's (the tree does not refine the layout's).
     pub(super) fn domain_sides(
         &self,
-        dtree: &DomainTree<'_>,
+        dtree: &DomainTree,
         pieces: &[u8],
         out: &mut Vec<u8>,
     ) -> Result<Vec<Range<usize>>, Error> {
