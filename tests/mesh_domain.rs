@@ -39,6 +39,14 @@ fn area2(m: &Mesh) -> i64 {
         .sum()
 }
 
+/// A layout of Q = 2^size_log2 with no copper and `domain` as its mesh domain.
+fn bare(size_log2: u32, domain: Polygon) -> Layout {
+    Layout::empty(size_log2)
+        .unwrap()
+        .with_domain(vec![domain])
+        .unwrap()
+}
+
 fn pad(name: &str, material: u32, polygons: Vec<Polygon>) -> Feature {
     Feature {
         name: name.into(),
@@ -83,7 +91,7 @@ fn one_by_k_rectangles_of_every_aspect_ratio() {
                 } else {
                     Polygon::rect(x0, y0, x0 + k, y0 + 1)
                 };
-                let l = Layout::empty(4).unwrap().with_domain(vec![r]).unwrap();
+                let l = bare(4, r);
                 let m = mesh_both(&l);
                 assert_eq!(area2(&m), 2 * k, "1 × {k} at ({x0}, {y0})");
                 // Unit-wide: every leaf inside is a unit square, two triangles each.
@@ -103,10 +111,7 @@ fn one_by_k_rectangles_of_every_aspect_ratio() {
         (0, 0, 16, 9),
         (2, 0, 16, 16),
     ] {
-        let l = Layout::empty(4)
-            .unwrap()
-            .with_domain(vec![Polygon::rect(x0, y0, x1, y1)])
-            .unwrap();
+        let l = bare(4, Polygon::rect(x0, y0, x1, y1));
         let m = mesh_both(&l);
         assert_eq!(area2(&m), 2 * (x1 - x0) * (y1 - y0));
     }
@@ -115,10 +120,7 @@ fn one_by_k_rectangles_of_every_aspect_ratio() {
 #[test]
 fn aligned_domain_edges_refine_nothing() {
     // A domain whose edges lie on the grid lines of side-8 squares: the tree stays coarse.
-    let l = Layout::empty(5)
-        .unwrap()
-        .with_domain(vec![Polygon::rect(8, 8, 24, 32)])
-        .unwrap();
+    let l = bare(5, Polygon::rect(8, 8, 24, 32));
     let t = LinearTree::from_layout(&l);
     assert!(
         t.leaves().iter().all(|k| k.level() <= 2),
@@ -334,16 +336,10 @@ proptest! {
 
 #[test]
 fn unit_square_domain() {
-    let l = Layout::empty(0)
-        .unwrap()
-        .with_domain(vec![Polygon::rect(0, 0, 1, 1)])
-        .unwrap();
+    let l = bare(0, Polygon::rect(0, 0, 1, 1));
     let m = mesh_both(&l);
     assert_eq!(m.triangle_count(), 2);
-    let tri = Layout::empty(1)
-        .unwrap()
-        .with_domain(vec![Polygon::new(vec![[0, 0], [2, 0], [0, 2]], vec![])])
-        .unwrap();
+    let tri = bare(1, Polygon::new(vec![[0, 0], [2, 0], [0, 2]], vec![]));
     let m = mesh_both(&tri);
     assert_eq!(area2(&m), 4);
 }
@@ -352,10 +348,7 @@ fn unit_square_domain() {
 fn a_tree_coarser_than_the_domain_is_refused() {
     // The domain's boundary crosses the open interior of all four quadrants: a tree of just
     // those is balanced but does not refine the layout's.
-    let l = Layout::empty(2)
-        .unwrap()
-        .with_domain(vec![Polygon::rect(1, 1, 3, 3)])
-        .unwrap();
+    let l = bare(2, Polygon::rect(1, 1, 3, 3));
     let quadrants = mortonmesh::Key::ROOT.children().unwrap().to_vec();
     let t = LinearTree::from_leaves(2, quadrants).unwrap();
     assert!(t.is_balanced(Balance::Edge));

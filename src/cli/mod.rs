@@ -19,7 +19,7 @@ macro_rules! stderr {
 
 mod pipeline;
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -610,28 +610,28 @@ fn run_batch(
         let rows: Vec<&(String, Result<Outcome, Failure>)> =
             results.iter().flat_map(|(r, _)| r.iter()).collect();
         let w = rows.iter().map(|(n, _)| n.len()).max().unwrap_or(4).max(4);
-        let mut out = std::io::stdout().lock();
-        let _ = writeln!(
-            out,
+        stdout!(
             "{:w$}  {:>6}  {:>10}  {:>11}  {:>8}",
-            "file", "status", "leaves", "triangles", "seconds"
+            "file",
+            "status",
+            "leaves",
+            "triangles",
+            "seconds"
         );
         for (name, r) in &rows {
-            let _ = match r {
-                Ok(o) => writeln!(
-                    out,
+            match r {
+                Ok(o) => stdout!(
                     "{name:w$}  {:>6}  {:>10}  {:>11}  {:>8.3}",
                     "ok",
                     o.leaves,
                     o.triangles,
                     o.phases.total_with_write()
                 ),
-                Err(f) => writeln!(out, "{name:w$}  {:>6}", f.short()),
-            };
+                Err(f) => stdout!("{name:w$}  {:>6}", f.short()),
+            }
         }
         let ok = rows.iter().filter(|(_, r)| r.is_ok()).count();
-        let _ = writeln!(
-            out,
+        stdout!(
             "{ok} of {} boards meshed in {:.3} s",
             rows.len(),
             started.elapsed().as_secs_f64()

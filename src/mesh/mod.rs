@@ -262,83 +262,19 @@ impl Mesh {
         scratch: &mut MeshScratch,
         out: &mut Mesh,
     ) -> (Result<MeshTimes, Error>, Cow<'a, [Key]>) {
-        let mut times = MeshTimes::default();
-        let mut clock = Instant::now();
-        let mut lap = |slot: &mut f64| {
-            let now = Instant::now();
-            *slot = (now - clock).as_secs_f64();
-            clock = now;
-        };
-
-        let mut cells = std::mem::take(&mut scratch.cells);
-        boundary_cells_into(layout, &mut cells);
-        let dom_layout = layout.domain_layout();
-        let mut dcells = std::mem::take(&mut scratch.dcells);
-        if let Some(d) = &dom_layout {
-            boundary_cells_into(d, &mut dcells);
-        }
-        lap(&mut times.records);
-
-        let mut found = std::mem::take(&mut scratch.links);
-        if let Err(e) = links(&leaves, &mut found) {
-            return (Err(e), leaves);
-        }
-        let Links { east, north, flags } = found;
-        lap(&mut times.links);
+        let Links { east, north, flags } = std::mem::take(&mut scratch.links);
         let mut ctx = Ctx {
             leaves,
-            cells,
-            domain: dom_layout.is_some(),
+            cells: std::mem::take(&mut scratch.cells),
+            domain: layout.domain().is_some(),
             east,
             north,
             flags,
             dleaf: std::mem::take(&mut scratch.dleaf),
             vused: std::mem::take(&mut scratch.vused),
         };
-
-        // Region labels along Morton order; the count pass runs in the same walk, as if there
-        // were no domain.
-        let mut vbase = std::mem::take(&mut scratch.vbase);
-        let mut totals = ctx.labels::<true>(ctx.copper(), &mut scratch.labels, &mut vbase);
-        lap(&mut times.labels);
-        if let Some(only) = layout.domain_only() {
-            // Which pieces of each leaf lie inside, from the domain's own quadtree, which this
-            // one refines; then the counts corrected where the domain changes them, and the
-            // vertices of the chunks near its boundary numbered again.
-            let (dtree, dpieces) = match DomainTree::new(&only, dcells) {
-                Ok(d) => d,
-                Err(e) => return (Err(e), ctx.leaves),
-            };
-            let outside = match ctx.domain_sides(&dtree, &dpieces, &mut scratch.dsides) {
-                Ok(runs) => runs,
-                Err(e) => return (Err(e), ctx.leaves),
-            };
-            dcells = dtree.into_cells();
-            let (mut dleaf, mut vused) = (
-                std::mem::take(&mut ctx.dleaf),
-                std::mem::take(&mut ctx.vused),
-            );
-            let touched = ctx.domain_leaves(
-                &scratch.dsides,
-                &outside,
-                &mut dleaf,
-                &mut vused,
-                &mut totals,
-            );
-            (ctx.dleaf, ctx.vused) = (dleaf, vused);
-            lap(&mut times.domain);
-            ctx.number_vertices(&mut vbase, &mut totals, &touched);
-        }
-        scratch.dcells = dcells; // kept for the next call's domain
-        let mut plan = match ctx.plan_from(vbase, totals) {
-            Ok(plan) => plan,
-            Err(e) => return (Err(e), ctx.leaves),
-        };
-        lap(&mut times.counts);
-        ctx.fill(layout, &mut plan, &mut scratch.labels, out);
-        lap(&mut times.fill);
+        let result = ctx.passes(layout, scratch, out);
         // The buffers go back for the next call.
-        scratch.vbase = plan.into_vbase();
         scratch.dleaf = ctx.dleaf;
         scratch.vused = ctx.vused;
         scratch.links = Links {
@@ -347,7 +283,77 @@ impl Mesh {
             flags: ctx.flags,
         };
         scratch.cells = ctx.cells;
-        (Ok(times), ctx.leaves)
+        (result, ctx.leaves)
+    }
+}
+
+impl Ctx<'_> {
+    /// The mesh pass's passes in order, each timed, into `out`.
+    fn passes(
+        &mut self,
+        layout: &Layout,
+        scratch: &mut MeshScratch,
+        out: &mut Mesh,
+    ) -> Result<MeshTimes, Error> {
+        let mut times = MeshTimes::default();
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            let now = Instant::now();
+            *slot = (now - clock).as_secs_f64();
+            clock = now;
+        };
+
+        boundary_cells_into(layout, &mut self.cells);
+        let mut dcells = std::mem::take(&mut scratch.dcells);
+        if let Some(d) = layout.domain_layout() {
+            boundary_cells_into(&d, &mut dcells);
+        }
+        lap(&mut times.records);
+
+        let mut found = Links {
+            east: std::mem::take(&mut self.east),
+            north: std::mem::take(&mut self.north),
+            flags: std::mem::take(&mut self.flags),
+        };
+        let linked = links(&self.leaves, &mut found);
+        (self.east, self.north, self.flags) = (found.east, found.north, found.flags);
+        linked?;
+        lap(&mut times.links);
+
+        // Region labels along Morton order; the count pass runs in the same walk, as if there
+        // were no domain.
+        let mut vbase = std::mem::take(&mut scratch.vbase);
+        let mut totals = self.labels::<true>(self.copper(), &mut scratch.labels, &mut vbase);
+        lap(&mut times.labels);
+        if let Some(only) = layout.domain_only() {
+            // Which pieces of each leaf lie inside, from the domain's own quadtree, which this
+            // one refines; then the counts corrected where the domain changes them, and the
+            // vertices of the chunks near its boundary numbered again.
+            let (dtree, dpieces) = DomainTree::new(&only, dcells)?;
+            let outside = self.domain_sides(&dtree, &dpieces, &mut scratch.dsides)?;
+            dcells = dtree.into_cells();
+            let (mut dleaf, mut vused) = (
+                std::mem::take(&mut self.dleaf),
+                std::mem::take(&mut self.vused),
+            );
+            let touched = self.domain_leaves(
+                &scratch.dsides,
+                &outside,
+                &mut dleaf,
+                &mut vused,
+                &mut totals,
+            );
+            (self.dleaf, self.vused) = (dleaf, vused);
+            lap(&mut times.domain);
+            self.number_vertices(&mut vbase, &mut totals, &touched);
+        }
+        scratch.dcells = dcells; // kept for the next call's domain
+        let mut plan = self.plan_from(vbase, totals)?;
+        lap(&mut times.counts);
+        self.fill(layout, &mut plan, &mut scratch.labels, out);
+        lap(&mut times.fill);
+        scratch.vbase = plan.into_vbase();
+        Ok(times)
     }
 }
 

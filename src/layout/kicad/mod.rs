@@ -267,13 +267,10 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
             format!("the board needs U = {u}, deeper than the deepest level {MAX_LEVEL}"),
         ));
     }
-    let to_units = |p: &[f64; 2]| [(p[0] - xmin) / pitch, (ymax - p[1]) / pitch];
+    let to_units = Units { xmin, ymax, pitch };
 
     // The domain: the outline's rings filled even-odd (cut-outs are holes).
-    let unit_rings: Vec<Vec<[f64; 2]>> = rings
-        .iter()
-        .map(|r| r.iter().map(to_units).collect())
-        .collect();
+    let unit_rings = to_units.rings(&rings);
     // The outline's lattice and the layers' painting need nothing of each other: side by side.
     let (outline, painted) = rayon::join(
         || {
@@ -297,7 +294,7 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
             layers
                 .par_iter()
                 .zip(&layer_ids)
-                .map(|(name, &li)| paint_layer(&board, li, name, opts, w, h, &to_units))
+                .map(|(name, &li)| paint_layer(&board, li, name, opts, w, h, to_units))
                 .collect::<Vec<_>>()
         },
     );
@@ -315,7 +312,7 @@ pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, Inpu
     };
     let finished: Vec<_> = painted
         .into_par_iter()
-        .map(|p| finish_layer(p, &board, &limit, &partial, size_log2, &domain, &to_units))
+        .map(|p| finish_layer(p, &board, &limit, &partial, size_log2, &domain, to_units))
         .collect();
     let mut out = Vec::new();
     for (name, f) in layers.iter().zip(finished) {
@@ -370,6 +367,27 @@ fn fidelity(shape: &[Vec<[f64; 2]>]) -> Fidelity {
     f
 }
 
+/// Board millimetres to lattice units: x from the board's left edge, y up from its bottom
+/// edge (KiCad's y points down).
+#[derive(Clone, Copy)]
+struct Units {
+    xmin: f64,
+    ymax: f64,
+    pitch: f64,
+}
+
+impl Units {
+    fn rings(&self, rings: &[Vec<[f64; 2]>]) -> Vec<Vec<[f64; 2]>> {
+        let unit = |p: &[f64; 2]| {
+            [
+                (p[0] - self.xmin) / self.pitch,
+                (self.ymax - p[1]) / self.pitch,
+            ]
+        };
+        rings.iter().map(|r| r.iter().map(unit).collect()).collect()
+    }
+}
+
 /// One layer's copper painted and made into pieces, before the outline is known (it runs
 /// beside the outline's own lattice).
 struct PaintedLayer {
@@ -392,7 +410,7 @@ fn paint_layer(
     opts: &KicadOptions,
     w: usize,
     h: usize,
-    to_units: &(dyn Fn(&[f64; 2]) -> [f64; 2] + Sync),
+    to_units: Units,
 ) -> PaintedLayer {
     let mut lr = LayerReport {
         layer: name.to_owned(),
@@ -428,8 +446,7 @@ fn paint_layer(
         let mut total = octilinear::Painted::default();
         let mut how = Fidelity::Exact;
         for s in &item.shapes {
-            let us: Vec<Vec<[f64; 2]>> =
-                s.iter().map(|r| r.iter().map(to_units).collect()).collect();
+            let us = to_units.rings(s);
             how = how.max(fidelity(&us));
             total.add(raster.paint(&us, id, &mut groups));
         }
@@ -496,7 +513,7 @@ fn finish_layer(
     partial: &PartialRows,
     size_log2: u32,
     domain: &[Polygon],
-    to_units: &(dyn Fn(&[f64; 2]) -> [f64; 2] + Sync),
+    to_units: Units,
 ) -> Result<(Layout, LayerReport), InputError> {
     let PaintedLayer {
         li,
@@ -518,11 +535,10 @@ fn finish_layer(
         // Only an item near the outline's boundary can have quarters outside it.
         let outside = painted.past
             || painted.cells.is_some_and(|b| partial.any_in(b))
-                && item.shapes.iter().any(|s| {
-                    let us: Vec<Vec<[f64; 2]>> =
-                        s.iter().map(|r| r.iter().map(to_units).collect()).collect();
-                    octilinear::reaches_outside(&us, w, h, limit)
-                });
+                && item
+                    .shapes
+                    .iter()
+                    .any(|s| octilinear::reaches_outside(&to_units.rings(s), w, h, limit));
         if outside {
             lr.clipped += 1;
         } else if painted.quarters == 0 {
