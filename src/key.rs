@@ -359,6 +359,19 @@ impl Key {
         Key((self.0 & keep) | level as u64)
     }
 
+    /// Whether the lower-left corners of `self` and `other` have the same x: their x lanes of
+    /// interleaved bits are equal (no undilating).
+    #[inline]
+    pub(crate) const fn same_x(self, other: Key) -> bool {
+        (self.0 ^ other.0) & X_MASK == 0
+    }
+
+    /// Whether the lower-left corners of `self` and `other` have the same y.
+    #[inline]
+    pub(crate) const fn same_y(self, other: Key) -> bool {
+        (self.0 ^ other.0) & Y_MASK == 0
+    }
+
     /// True if `other` lies in this quadrant (a quadrant contains itself).
     #[inline]
     pub const fn contains(self, other: Key) -> bool {

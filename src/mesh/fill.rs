@@ -13,7 +13,7 @@ use std::borrow::Cow;
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::key::MAX_LEVEL;
+use crate::key::{Dir, Key, MAX_LEVEL};
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::{
@@ -412,15 +412,18 @@ impl Ctx<'_> {
         }
     }
 
-    /// The bit of the vertex at grid point `v` (key units) owned by leaf `o`, which holds the
-    /// cell north-east of `v`: `v` is its SW corner, or the midpoint of its S or W side.
+    /// The bit of the vertex at the lower-left corner of `v` (a same-size neighbour of the
+    /// leaf asking) owned by leaf `o`, which holds the cell north-east of it: that corner is
+    /// `o`'s SW corner, or the midpoint of its S or W side (compared on the Morton lanes).
     #[inline]
-    fn bit_at(&self, o: u32, vx: u32, vy: u32) -> u8 {
+    fn bit_at(&self, o: u32, v: Key) -> u8 {
         let k = self.leaves[o as usize];
-        if k.x() == vx && k.y() == vy {
-            own::SW
-        } else if k.y() == vy {
-            own::S_MID
+        if k.same_y(v) {
+            if k.same_x(v) {
+                own::SW
+            } else {
+                own::S_MID
+            }
         } else {
             own::W_MID
         }
@@ -438,7 +441,6 @@ impl Ctx<'_> {
         theirs: impl Fn(u32, u8) -> T,
     ) -> LeafVertices<T> {
         let k = self.leaves[i];
-        let (x, y, s) = (k.x(), k.y(), k.side());
         let f = self.flags[i];
         let finer = |side: usize| f & FINER[side] != 0;
         let (east_b, north_b) = (f & BORDER[E] != 0, f & BORDER[N] != 0);
@@ -468,15 +470,18 @@ impl Ctx<'_> {
             (true, false) => theirs(if finer(N) { n_mid() } else { north }, own::SE),
             (false, true) => theirs(if finer(E) { e_mid() } else { east }, own::NW),
             (false, false) => {
+                // The same-size quadrant north-east, whose SW corner is this leaf's NE corner
+                // (it exists: neither the E nor the N side is on the border of Q).
+                let corner = k.neighbour(Dir::NE).unwrap_or(k);
                 if level(east) > k.level() {
                     let o = self.north[e_mid() as usize];
-                    theirs(o, self.bit_at(o, x + s, y + s))
+                    theirs(o, self.bit_at(o, corner))
                 } else if level(east) < k.level() && !ly {
                     // A coarser east leaf whose W midpoint is this corner.
                     theirs(east, own::W_MID)
                 } else {
                     let o = self.north[east as usize];
-                    theirs(o, self.bit_at(o, x + s, y + s))
+                    theirs(o, self.bit_at(o, corner))
                 }
             }
         };
