@@ -183,10 +183,8 @@ impl Ctx<'_> {
     ) -> Vec<bool> {
         let slow = self.near_domain_boundary(outside);
         // Every leaf as if wholly inside with its neighbours, in one write ...
-        let inside: [u16; 256] =
-            std::array::from_fn(|f| LeafDomain::INSIDE.across_unless_border(f as u8).pack());
         out.clear();
-        out.par_extend(self.flags.par_iter().map(|&f| inside[f as usize]));
+        out.par_extend(self.flags.par_iter().map(|&f| LeafDomain::inside_packed(f)));
         used.clear();
         used.par_extend(self.flags.par_iter().map(|&f| OWNED[f as usize]));
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
@@ -358,7 +356,7 @@ impl Ctx<'_> {
     /// domain.
     #[inline]
     pub(super) fn leaf_domain(&self, i: usize) -> Option<LeafDomain> {
-        let d = LeafDomain::unpack(self.dleaf[i]);
-        (d != LeafDomain::INSIDE.across_unless_border(self.flags[i])).then_some(d)
+        let d = self.dleaf[i];
+        (d != LeafDomain::inside_packed(self.flags[i])).then(|| LeafDomain::unpack(d))
     }
 }

@@ -87,13 +87,29 @@ impl LeafDomain {
     };
 
     /// `across` cleared on the sides of a leaf (with flag byte `flags`) on the border of Q.
-    pub(crate) fn across_unless_border(mut self, flags: u8) -> LeafDomain {
-        for (side, bits) in [(E, 3), (N, 12)] {
-            if flags & BORDER[side] != 0 {
-                self.across &= !bits;
-            }
+    const fn across_unless_border(mut self, flags: u8) -> LeafDomain {
+        if flags & BORDER[E] != 0 {
+            self.across &= !3;
+        }
+        if flags & BORDER[N] != 0 {
+            self.across &= !12;
         }
         self
+    }
+
+    /// [`LeafDomain::INSIDE`] for a leaf with flag byte `flags`, packed: what
+    /// [`Ctx::leaf_domain`](crate::mesh) compares a leaf's packed value with.
+    #[inline]
+    pub(crate) const fn inside_packed(flags: u8) -> u16 {
+        const BY_BORDER: [u16; 4] = [
+            LeafDomain::INSIDE.pack(),
+            LeafDomain::INSIDE.across_unless_border(BORDER[E]).pack(),
+            LeafDomain::INSIDE.across_unless_border(BORDER[N]).pack(),
+            LeafDomain::INSIDE
+                .across_unless_border(BORDER[E] | BORDER[N])
+                .pack(),
+        ];
+        BY_BORDER[((flags & (BORDER[E] | BORDER[N])) >> 5) as usize]
     }
 
     fn inside(&self, side: usize) -> bool {
@@ -101,7 +117,7 @@ impl LeafDomain {
     }
 
     /// Sixteen bits: sides in 0..4, cut in 4, slash in 5, across in 8..12.
-    pub(crate) fn pack(self) -> u16 {
+    pub(crate) const fn pack(self) -> u16 {
         let cut = match self.cut {
             None => 0,
             Some(slash) => 16 | (slash as u16) << 5,
