@@ -130,3 +130,45 @@ pub(crate) fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&
     }
     out
 }
+
+/// A flat buffer of index triples (triangles, say) as triples: one bounds check per triple
+/// written instead of one per index plus the index arithmetic (the fill writes a hundred
+/// million of them). (`<[T]>::as_chunks_mut` does this safely from Rust 1.88, above the
+/// crate's minimum.)
+pub(crate) fn triples(v: &mut [u32]) -> &mut [[u32; 3]] {
+    grouped(v)
+}
+
+/// A flat buffer of index pairs (edges) as pairs, as [`triples`].
+pub(crate) fn pairs(v: &mut [u32]) -> &mut [[u32; 2]] {
+    grouped(v)
+}
+
+/// `v` as groups of `N`, the last incomplete group (if any) left out.
+#[allow(unsafe_code)]
+fn grouped<const N: usize>(v: &mut [u32]) -> &mut [[u32; N]] {
+    let len = v.len() / N;
+    // SAFETY: `[u32; N]` has the size of `N` u32s and their alignment, the `len` groups lie
+    // within `v`, and the result borrows `v` mutably for as long as it lives.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<[u32; N]>(), len) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_view_the_flat_buffer_in_place() {
+        let mut v: Vec<u32> = (0..8).collect();
+        let t = triples(&mut v);
+        assert_eq!(t, &[[0, 1, 2], [3, 4, 5]]);
+        t[1] = [30, 40, 50];
+        assert_eq!(v, [0, 1, 2, 30, 40, 50, 6, 7]);
+        let p = pairs(&mut v[1..]);
+        assert_eq!(p, &[[1, 2], [30, 40], [50, 6]]);
+        p[0][1] = 20;
+        assert_eq!(v[2], 20);
+        assert!(triples(&mut []).is_empty());
+        assert!(pairs(&mut v[..1]).is_empty());
+    }
+}

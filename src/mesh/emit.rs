@@ -231,6 +231,9 @@ pub(crate) fn emit_leaf(
         }
     }
     let Some(d) = domain else {
+        if flags & (BORDER[S] | BORDER[E] | BORDER[N] | BORDER[W]) == 0 {
+            return;
+        }
         for side in [S, E, N, W] {
             if flags & BORDER[side] != 0 {
                 let (a, b) = sides[side];

@@ -21,7 +21,7 @@ use crate::mesh::{
     FINER,
 };
 use crate::pages::release_front;
-use crate::slices::{for_overwrite, split_slices};
+use crate::slices::{for_overwrite, pairs, split_slices, triples};
 
 /// Chunks per wave of the fill (a quarter of a million leaves): a wave's pages are given back
 /// once it is done, so the pages in flight are a megabyte or two per buffer.
@@ -156,7 +156,10 @@ impl Ctx<'_> {
     /// The rank of the vertex with bit `bit` among those leaf `o` numbers.
     #[inline]
     fn rank<const DOMAIN: bool>(&self, o: usize, bit: u8) -> u32 {
-        if DOMAIN {
+        if bit == own::SW {
+            // Numbered first by its owner (where numbered at all): no table needed.
+            0
+        } else if DOMAIN {
             pop(self.vused[o] & (bit - 1))
         } else {
             RANK_ALL[self.flags[o] as usize][bit.trailing_zeros() as usize] as u32
@@ -349,9 +352,9 @@ impl Ctx<'_> {
             totals.iter().map(|x| x[t] as usize * scale).collect()
         };
         let vs = split_slices(&mut mesh.vertices, &lens(0, 1));
-        let ts = split_slices(&mut mesh.triangles, &lens(1, 3));
+        let ts = split_slices(triples(&mut mesh.triangles), &lens(1, 1));
         let rs = split_slices(&mut mesh.regions, &lens(1, 1));
-        let bs = split_slices(&mut mesh.boundary_edges, &lens(2, 2));
+        let bs = split_slices(pairs(&mut mesh.boundary_edges), &lens(2, 1));
         let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
         let ls = split_slices(&mut mesh.leaf_offsets[..nl], &lens(3, 1));
         let shift = MAX_LEVEL - layout.size_log2();
@@ -412,14 +415,20 @@ impl Ctx<'_> {
         }
     }
 
-    /// The bit of the vertex at the lower-left corner of `v` (a same-size neighbour of the
-    /// leaf asking) owned by leaf `o`, which holds the cell north-east of it: that corner is
-    /// `o`'s SW corner, or the midpoint of its S or W side (compared on the Morton lanes).
+    /// The bit of leaf `k`'s NE corner among the vertices of leaf `o`, which holds the cell
+    /// north-east of it: `o`'s SW corner if `o` is no larger than `k` (the corner is on `o`'s
+    /// grid), else its SW corner or the midpoint of its S or W side (compared on the Morton
+    /// lanes with the same-size quadrant north-east of `k`, which exists: this is asked only
+    /// where neither the E nor the N side of `k` is on the border of Q).
     #[inline]
-    fn bit_at(&self, o: u32, v: Key) -> u8 {
-        let k = self.leaves[o as usize];
-        if k.same_y(v) {
-            if k.same_x(v) {
+    fn bit_at_ne(&self, o: u32, k: Key) -> u8 {
+        let ko = self.leaves[o as usize];
+        if ko.level() >= k.level() {
+            return own::SW;
+        }
+        let v = k.neighbour(Dir::NE).unwrap_or(k);
+        if ko.same_y(v) {
+            if ko.same_x(v) {
                 own::SW
             } else {
                 own::S_MID
@@ -470,18 +479,15 @@ impl Ctx<'_> {
             (true, false) => theirs(if finer(N) { n_mid() } else { north }, own::SE),
             (false, true) => theirs(if finer(E) { e_mid() } else { east }, own::NW),
             (false, false) => {
-                // The same-size quadrant north-east, whose SW corner is this leaf's NE corner
-                // (it exists: neither the E nor the N side is on the border of Q).
-                let corner = k.neighbour(Dir::NE).unwrap_or(k);
                 if level(east) > k.level() {
                     let o = self.north[e_mid() as usize];
-                    theirs(o, self.bit_at(o, corner))
+                    theirs(o, self.bit_at_ne(o, k))
                 } else if level(east) < k.level() && !ly {
                     // A coarser east leaf whose W midpoint is this corner.
                     theirs(east, own::W_MID)
                 } else {
                     let o = self.north[east as usize];
-                    theirs(o, self.bit_at(o, corner))
+                    theirs(o, self.bit_at_ne(o, k))
                 }
             }
         };
@@ -546,9 +552,9 @@ impl Ctx<'_> {
 /// A chunk's output slices and how far each is filled.
 struct Out<'a> {
     vs: &'a mut [[u32; 2]],
-    ts: &'a mut [u32],
+    ts: &'a mut [[u32; 3]],
     rs: &'a mut [u32],
-    bs: &'a mut [u32],
+    bs: &'a mut [[u32; 2]],
     bt: &'a mut [u32],
     nv: usize,
     nt: usize,
@@ -558,13 +564,13 @@ struct Out<'a> {
 impl Sink for Out<'_> {
     #[inline]
     fn tri(&mut self, a: u32, b: u32, c: u32, region: u32) {
-        self.ts[3 * self.nt..3 * self.nt + 3].copy_from_slice(&[a, b, c]);
+        self.ts[self.nt] = [a, b, c];
         self.rs[self.nt] = region;
         self.nt += 1;
     }
     #[inline]
     fn edge(&mut self, a: u32, b: u32, tag: u32) {
-        self.bs[2 * self.nb..2 * self.nb + 2].copy_from_slice(&[a, b]);
+        self.bs[self.nb] = [a, b];
         self.bt[self.nb] = tag;
         self.nb += 1;
     }
