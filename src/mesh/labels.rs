@@ -34,6 +34,8 @@ impl Ctx<'_> {
         vbase: &mut Vec<u32>,
     ) -> Vec<[u32; 4]> {
         const PLACEHOLDER: u32 = 1 << 31;
+        // Not pushed yet (no label, feature + 1 or placeholder, takes this value).
+        const UNSET: u32 = u32::MAX;
         let n = self.leaves.len();
         // The walk writes every label, and with COUNT every vertex base, before reading it.
         for_overwrite(lab, n, 0);
@@ -51,7 +53,7 @@ impl Ctx<'_> {
             .map(|(ci, (labs, vb))| {
                 let first = ci * CHUNK;
                 let end = first + labs.len();
-                let mut done = bitvec::bitvec![0; labs.len()];
+                labs.fill(UNSET);
                 let mut table: Pushers = Vec::new();
                 let mut cursor = recs.cursor(self.leaves[first]);
                 let mut t = [0u32; 4];
@@ -64,7 +66,7 @@ impl Ctx<'_> {
                     // The pieces touching the E and the N side.
                     let [le, ln] = match rec.and_then(seed_labels) {
                         Some(seed) => seed,
-                        None if done[j] => [labs[j]; 2],
+                        None if labs[j] != UNSET => [labs[j]; 2],
                         // A leaf neither seeded nor pushed within the chunk asks its pusher.
                         None => {
                             let l = self.pusher(i).map_or(0, |p| {
@@ -77,9 +79,8 @@ impl Ctx<'_> {
                     labs[j] = le;
                     for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
                         let t = t as usize;
-                        if t < end && !done[t - first] {
+                        if t < end && labs[t - first] == UNSET {
                             labs[t - first] = l;
-                            done.set(t - first, true);
                         }
                     }
                 }

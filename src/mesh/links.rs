@@ -50,32 +50,14 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                 let i = first + j;
                 let k = leaves[i];
                 let l = k.level();
-                // The ancestors shared with the previous leaf keep their links.
-                for (d, link) in [(Dir::E, &mut es[j]), (Dir::N, &mut ns[j])] {
-                    *link = NONE;
-                    if let Some(nb) = k.neighbour(d) {
-                        let cell = nb.first_cell();
-                        // East of a west child is its sibling, where the next leaf starts.
-                        // North of a south child is its sibling two places on when the
-                        // sibling between is a leaf too (the common case): tried first.
-                        let holds = |t: usize| {
-                            leaves.get(t).is_some_and(|&l| l <= cell)
-                                && leaves.get(t + 1).is_none_or(|&l| l > cell)
-                        };
-                        *link = if d == Dir::E && k.child_index() & 1 == 0 {
-                            i as u32 + 1
-                        } else if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
-                            i as u32 + 2
-                        } else {
-                            gallop_forward(leaves, i, cell) as u32
-                        };
-                    }
-                }
+                es[j] = link(leaves, i, k, Dir::E);
+                ns[j] = link(leaves, i, k, Dir::N);
                 let mut own = 0u8;
-                for (side, d) in [(S, Dir::S), (W, Dir::W)] {
-                    if k.neighbour(d).is_none() {
-                        own |= BORDER[side];
-                    }
+                if k.neighbour(Dir::S).is_none() {
+                    own |= BORDER[S];
+                }
+                if k.neighbour(Dir::W).is_none() {
+                    own |= BORDER[W];
                 }
                 for (t, mine, other, border) in [
                     (es[j], FINER[E], FINER[W], BORDER[E]),
@@ -108,4 +90,28 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
         flags[t as usize] |= other;
     }
     Ok(())
+}
+
+/// The leaf holding the cell across side `d` (E or N) of the SW corner of leaf `i` (key `k`),
+/// [`NONE`] at the border of Q. Always inlined, so that each direction's code is specialised
+/// (the key arithmetic for a constant direction is a few instructions).
+#[inline(always)]
+fn link(leaves: &[Key], i: usize, k: Key, d: Dir) -> u32 {
+    let Some(nb) = k.neighbour(d) else {
+        return NONE;
+    };
+    let cell = nb.first_cell();
+    // East of a west child is its sibling, where the next leaf starts. North of a south child
+    // is its sibling two places on when the sibling between is a leaf too (the common case):
+    // tried first.
+    let holds = |t: usize| {
+        leaves.get(t).is_some_and(|&l| l <= cell) && leaves.get(t + 1).is_none_or(|&l| l > cell)
+    };
+    if d == Dir::E && k.child_index() & 1 == 0 {
+        i as u32 + 1
+    } else if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
+        i as u32 + 2
+    } else {
+        gallop_forward(leaves, i, cell) as u32
+    }
 }
