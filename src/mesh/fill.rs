@@ -332,14 +332,11 @@ impl Ctx<'_> {
         let n = self.leaves.len();
         let (totals, toff) = (&plan.totals, &plan.toff);
         let (nv, nt, nb, nl) = (plan.nv, plan.nt, plan.nb, plan.nl);
-        let materials: Vec<u32> = layout.features().iter().map(|f| f.material).collect();
-        let material = |lab: u32| {
-            if lab == 0 {
-                0
-            } else {
-                materials[lab as usize - 1]
-            }
-        };
+        // By label: 0 (no feature) first, then each feature's.
+        let materials: Vec<u32> = std::iter::once(0)
+            .chain(layout.features().iter().map(|f| f.material))
+            .collect();
+        let material = |lab: u32| materials[lab as usize];
         mesh.size_log2 = layout.size_log2();
         for_overwrite(&mut mesh.vertices, nv, [0; 2]);
         for_overwrite(&mut mesh.triangles, 3 * nt, 0);
@@ -516,7 +513,8 @@ impl Ctx<'_> {
         out: &mut Out<'_>,
     ) {
         let k = self.leaves[i];
-        let (x, y, s) = (k.x(), k.y(), k.side());
+        // In grid units (a leaf with a Steiner centre is at least two units wide).
+        let (x, y, s) = (k.x() >> shift, k.y() >> shift, k.side() >> shift);
         let h = s / 2;
         let f = self.flags[i];
 
@@ -524,7 +522,7 @@ impl Ctx<'_> {
         let (m, base) = (self.vmask_of::<DOMAIN>(i), vbase[i]);
         let mut vertex = |bit: u8, dx: u32, dy: u32| {
             if m & bit != 0 {
-                out.vertex(x + dx, y + dy, shift);
+                out.vertex(x + dx, y + dy);
             }
         };
         vertex(own::SW, 0, 0);
@@ -578,8 +576,8 @@ impl Sink for Out<'_> {
 
 impl Out<'_> {
     #[inline]
-    fn vertex(&mut self, x: u32, y: u32, shift: u32) {
-        self.vs[self.nv] = [x >> shift, y >> shift];
+    fn vertex(&mut self, x: u32, y: u32) {
+        self.vs[self.nv] = [x, y];
         self.nv += 1;
     }
 }
