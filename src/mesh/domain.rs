@@ -183,10 +183,18 @@ impl Ctx<'_> {
     ) -> Vec<bool> {
         let slow = self.near_domain_boundary(outside);
         // Every leaf as if wholly inside with its neighbours, in one write ...
-        out.clear();
-        out.par_extend(self.flags.par_iter().map(|&f| LeafDomain::inside_packed(f)));
-        used.clear();
-        used.par_extend(self.flags.par_iter().map(|&f| OWNED[f as usize]));
+        let n = self.flags.len();
+        for_overwrite(out, n, 0);
+        for_overwrite(used, n, 0);
+        // In chunks, each a plain loop (rayon's per-element collect costs several times more).
+        out.par_chunks_mut(CHUNK)
+            .zip(used.par_chunks_mut(CHUNK))
+            .zip(self.flags.par_chunks(CHUNK))
+            .for_each(|((out, used), flags)| {
+                for ((o, u), &f) in out.iter_mut().zip(used.iter_mut()).zip(flags) {
+                    (*o, *u) = (LeafDomain::inside_packed(f), OWNED[f as usize]);
+                }
+            });
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
         // later leaves (those holding a cell north or east of its SW cell); marks beyond the
         // chunk wait for the end.
