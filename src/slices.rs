@@ -133,8 +133,8 @@ pub(crate) fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&
 
 /// A flat buffer of index triples (triangles, say) as triples: one bounds check per triple
 /// written instead of one per index plus the index arithmetic (the fill writes a hundred
-/// million of them). (`<[T]>::as_chunks_mut` does this safely from Rust 1.88, above the
-/// crate's minimum.)
+/// million of them; on the 1e6 board this saved 24 M of its 360 M instructions, callgrind).
+/// (`<[T]>::as_chunks_mut` does this safely from Rust 1.88, above the crate's minimum.)
 pub(crate) fn triples(v: &mut [u32]) -> &mut [[u32; 3]] {
     grouped(v)
 }
