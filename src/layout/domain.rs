@@ -34,6 +34,8 @@ enum Where {
 
 /// Classifies `queries` (coordinates scaled by 4) against the rings of `polygons` (unscaled).
 fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) -> Vec<Where> {
+    // Up to this many queries on one line are answered by a pass over the edges each.
+    const FEW: usize = 16;
     // Non-horizontal edges as (y0, y1, x at y0, dx per dy) with y0 < y1; horizontal ones as
     // (y, x0, x1) with x0 < x1. All scaled by 4.
     let mut slanted: Vec<(i64, i64, i64, i64)> = Vec::new();
@@ -70,6 +72,30 @@ fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) ->
             next += 1;
         }
         active.retain(|e| e.1 >= y);
+        let flats = flat.partition_point(|f| f.0 < y)..flat.partition_point(|f| f.0 <= y);
+        let on_flat = |x: i64| flat[flats.clone()].iter().any(|f| f.1 <= x && x <= f.2);
+        if end - q <= FEW {
+            // A few queries on this line (the usual case: a domain edge crossing it): one pass
+            // over the active edges each, instead of sorting their crossings.
+            for &i in &order[q..end] {
+                let x = queries[i][0];
+                let (mut on, mut right) = (on_flat(x), 0usize);
+                for &(y0, y1, x0, s) in &active {
+                    let xe = x0 + (y - y0) * s;
+                    on |= xe == x;
+                    right += (y < y1 && xe > x) as usize;
+                }
+                out[i] = if on {
+                    Where::OnBoundary
+                } else if right % 2 == 1 {
+                    Where::Inside
+                } else {
+                    Where::Outside
+                };
+            }
+            q = end;
+            continue;
+        }
         crossings.clear();
         touching.clear();
         for &(y0, y1, x0, s) in &active {
@@ -81,11 +107,9 @@ fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) ->
         }
         crossings.sort_unstable();
         touching.sort_unstable();
-        let flats = flat.partition_point(|f| f.0 < y)..flat.partition_point(|f| f.0 <= y);
         for &i in &order[q..end] {
             let x = queries[i][0];
-            let on_flat = flat[flats.clone()].iter().any(|f| f.1 <= x && x <= f.2);
-            out[i] = if on_flat || touching.binary_search(&x).is_ok() {
+            out[i] = if on_flat(x) || touching.binary_search(&x).is_ok() {
                 Where::OnBoundary
             } else if (crossings.len() - crossings.partition_point(|&c| c <= x)) % 2 == 1 {
                 Where::Inside
@@ -249,5 +273,27 @@ mod tests {
                 OnBoundary
             ]
         );
+    }
+
+    /// Lines with many queries sort their crossings; lines with few scan the edges per query:
+    /// both give the same answers (every quarter point of a 24 × 10 window, many per line,
+    /// against each point asked alone).
+    #[test]
+    fn many_and_few_queries_per_line_agree() {
+        let sq = Polygon::new(
+            vec![[0, 0], [8, 0], [8, 8], [0, 8]],
+            vec![vec![[2, 2], [2, 6], [6, 6], [6, 2]]],
+        );
+        let diamond = Polygon::new(vec![[12, 0], [16, 4], [12, 8], [8, 4]], vec![]);
+        let ps = [sq, diamond];
+        let qs: Vec<Point> = (-2..40)
+            .flat_map(|y| (-4..80).map(move |x| [x, y]))
+            .collect();
+        let together = locate(ps.iter(), &qs);
+        let alone: Vec<Where> = qs.iter().map(|&q| locate(ps.iter(), &[q])[0]).collect();
+        assert_eq!(together, alone);
+        for w in [Where::Inside, Where::Outside, Where::OnBoundary] {
+            assert!(together.contains(&w));
+        }
     }
 }
