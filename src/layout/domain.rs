@@ -32,6 +32,18 @@ enum Where {
     OnBoundary,
 }
 
+impl Where {
+    /// A point on the boundary (`on`), else inside iff an odd number of the boundary's
+    /// crossings of its line lie to its right (`right` of them).
+    fn of(on: bool, right: usize) -> Where {
+        match (on, right % 2) {
+            (true, _) => Where::OnBoundary,
+            (false, 1) => Where::Inside,
+            _ => Where::Outside,
+        }
+    }
+}
+
 /// Classifies `queries` (coordinates scaled by 4) against the rings of `polygons` (unscaled).
 fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) -> Vec<Where> {
     // Up to this many queries on one line are answered by a pass over the edges each.
@@ -74,48 +86,37 @@ fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) ->
         active.retain(|e| e.1 >= y);
         let flats = flat.partition_point(|f| f.0 < y)..flat.partition_point(|f| f.0 <= y);
         let on_flat = |x: i64| flat[flats.clone()].iter().any(|f| f.1 <= x && x <= f.2);
+        let x_at = |&(y0, _, x0, s): &(i64, i64, i64, i64)| x0 + (y - y0) * s;
         if end - q <= FEW {
             // A few queries on this line (the usual case: a domain edge crossing it): one pass
             // over the active edges each, instead of sorting their crossings.
             for &i in &order[q..end] {
                 let x = queries[i][0];
                 let (mut on, mut right) = (on_flat(x), 0usize);
-                for &(y0, y1, x0, s) in &active {
-                    let xe = x0 + (y - y0) * s;
+                for e in &active {
+                    let xe = x_at(e);
                     on |= xe == x;
-                    right += (y < y1 && xe > x) as usize;
+                    right += (y < e.1 && xe > x) as usize;
                 }
-                out[i] = if on {
-                    Where::OnBoundary
-                } else if right % 2 == 1 {
-                    Where::Inside
-                } else {
-                    Where::Outside
-                };
+                out[i] = Where::of(on, right);
             }
-            q = end;
-            continue;
-        }
-        crossings.clear();
-        touching.clear();
-        for &(y0, y1, x0, s) in &active {
-            let x = x0 + (y - y0) * s;
-            touching.push(x);
-            if y < y1 {
-                crossings.push(x);
+        } else {
+            crossings.clear();
+            touching.clear();
+            for e in &active {
+                let xe = x_at(e);
+                touching.push(xe);
+                if y < e.1 {
+                    crossings.push(xe);
+                }
             }
-        }
-        crossings.sort_unstable();
-        touching.sort_unstable();
-        for &i in &order[q..end] {
-            let x = queries[i][0];
-            out[i] = if on_flat(x) || touching.binary_search(&x).is_ok() {
-                Where::OnBoundary
-            } else if (crossings.len() - crossings.partition_point(|&c| c <= x)) % 2 == 1 {
-                Where::Inside
-            } else {
-                Where::Outside
-            };
+            crossings.sort_unstable();
+            touching.sort_unstable();
+            for &i in &order[q..end] {
+                let x = queries[i][0];
+                let on = on_flat(x) || touching.binary_search(&x).is_ok();
+                out[i] = Where::of(on, crossings.len() - crossings.partition_point(|&c| c <= x));
+            }
         }
         q = end;
     }
@@ -242,14 +243,19 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
 mod tests {
     use super::*;
 
-    #[test]
-    fn even_odd_with_boundary() {
+    /// An 8 × 8 square with a 4 × 4 hole, and a diamond touching it at (8, 4).
+    fn square_with_hole_and_diamond() -> [Polygon; 2] {
         let sq = Polygon::new(
             vec![[0, 0], [8, 0], [8, 8], [0, 8]],
             vec![vec![[2, 2], [2, 6], [6, 6], [6, 2]]],
         );
         let diamond = Polygon::new(vec![[12, 0], [16, 4], [12, 8], [8, 4]], vec![]);
-        let ps = [sq, diamond];
+        [sq, diamond]
+    }
+
+    #[test]
+    fn even_odd_with_boundary() {
+        let ps = square_with_hole_and_diamond();
         let q = |x: f64, y: f64| [(4.0 * x) as i64, (4.0 * y) as i64];
         let got = locate(
             ps.iter(),
@@ -280,12 +286,7 @@ mod tests {
     /// against each point asked alone).
     #[test]
     fn many_and_few_queries_per_line_agree() {
-        let sq = Polygon::new(
-            vec![[0, 0], [8, 0], [8, 8], [0, 8]],
-            vec![vec![[2, 2], [2, 6], [6, 6], [6, 2]]],
-        );
-        let diamond = Polygon::new(vec![[12, 0], [16, 4], [12, 8], [8, 4]], vec![]);
-        let ps = [sq, diamond];
+        let ps = square_with_hole_and_diamond();
         let qs: Vec<Point> = (-2..40)
             .flat_map(|y| (-4..80).map(move |x| [x, y]))
             .collect();

@@ -28,7 +28,7 @@ use crate::mesh::fill::OWNED;
 use crate::mesh::links::{links, Links};
 use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
 use crate::slices::{for_overwrite, split_slices};
-use crate::tree::{gallop, lower_bound_from, Balance, LinearTree};
+use crate::tree::{lower_bound_from, Balance, LinearTree};
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
@@ -266,11 +266,10 @@ impl Ctx<'_> {
             .flat_map_iter(|r| r.clone())
             .flat_map_iter(|j| {
                 let k = self.leaves[j];
-                let first = k.first_cell();
                 // The leaf across the W (S) side at its lower (west) end; where it is finer,
                 // the side's other leaf is the one north (east) of it.
                 let across = |d: Dir, next: &[u32]| {
-                    let m = first.neighbour(d).map(|c| gallop(&self.leaves, j, c));
+                    let m = self.across_sw_cell(j, d);
                     let other = m
                         .filter(|&m| self.leaves[m].level() > k.level())
                         .and_then(|m| next.get(m).map(|&o| o as usize))

@@ -5,7 +5,6 @@ use rayon::prelude::*;
 use crate::key::{Dir, Key};
 use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
 use crate::slices::for_overwrite;
-use crate::tree::gallop;
 
 /// A chunk's placeholders: per placeholder, the earlier leaf that pushes and the piece it pushes.
 type Pushers = Vec<(u32, usize)>;
@@ -124,14 +123,12 @@ impl Ctx<'_> {
     /// piece, 1: its N piece): the leaf west of `i`'s SW cell if its east link is `i`, else the
     /// leaf south of it (one of the two always is; see `docs/ALGORITHM.md`). `None` at the origin.
     fn pusher(&self, i: usize) -> Option<(u32, usize)> {
-        let k = self.leaves[i];
-        let first = k.first_cell();
-        let w = first.neighbour(Dir::W).map(|c| gallop(&self.leaves, i, c));
+        let w = self.across_sw_cell(i, Dir::W);
         if let Some(m) = w.filter(|&m| self.east[m] as usize == i) {
             return Some((m as u32, 0));
         }
-        let s = first.neighbour(Dir::S).map(|c| gallop(&self.leaves, i, c));
-        s.filter(|&m| self.north[m] as usize == i)
+        self.across_sw_cell(i, Dir::S)
+            .filter(|&m| self.north[m] as usize == i)
             .map(|m| (m as u32, 1))
     }
 

@@ -36,11 +36,11 @@ use std::borrow::Cow;
 use std::time::Instant;
 
 use crate::error::Error;
-use crate::key::Key;
+use crate::key::{Dir, Key};
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{boundary_cells_into, CellInfo, E, N};
-use crate::tree::Balance;
 use crate::tree::LinearTree;
+use crate::tree::{gallop, Balance};
 
 /// The tag of boundary edges on the border of Q (input boundaries are tagged `feature + 1`).
 pub const BORDER_TAG: u32 = 0;
@@ -131,6 +131,14 @@ impl Ctx<'_> {
     #[inline]
     fn steiner(&self, i: usize) -> bool {
         self.flags[i] & 15 != 0
+    }
+
+    /// The leaf holding the unit cell across side `d` (W or S) of leaf `i`'s SW cell, `None`
+    /// at the border of Q: an earlier leaf, found by galloping back from `i`.
+    #[inline]
+    fn across_sw_cell(&self, i: usize, d: Dir) -> Option<usize> {
+        let cell = self.leaves[i].first_cell().neighbour(d)?;
+        Some(gallop(&self.leaves, i, cell))
     }
 
     /// Where a side is finer, its second leaf is one level finer too. (The links already saw
