@@ -52,11 +52,12 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                 let l = k.level();
                 es[j] = link(leaves, i, k, Dir::E);
                 ns[j] = link(leaves, i, k, Dir::N);
+                // On the S or W border of Q: y or x 0, as Q's.
                 let mut own = 0u8;
-                if k.neighbour(Dir::S).is_none() {
+                if k.same_y(Key::ROOT) {
                     own |= BORDER[S];
                 }
-                if k.neighbour(Dir::W).is_none() {
+                if k.same_x(Key::ROOT) {
                     own |= BORDER[W];
                 }
                 for (t, mine, other, border) in [
@@ -97,19 +98,20 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
 /// (the key arithmetic for a constant direction is a few instructions).
 #[inline(always)]
 fn link(leaves: &[Key], i: usize, k: Key, d: Dir) -> u32 {
+    // East of a west child is its sibling, where the next leaf starts (the root is no child).
+    if d == Dir::E && k.level() > 0 && k.child_index() & 1 == 0 {
+        return i as u32 + 1;
+    }
     let Some(nb) = k.neighbour(d) else {
         return NONE;
     };
     let cell = nb.first_cell();
-    // East of a west child is its sibling, where the next leaf starts. North of a south child
-    // is its sibling two places on when the sibling between is a leaf too (the common case):
-    // tried first.
+    // North of a south child is its sibling two places on when the sibling between is a leaf
+    // too (the common case): tried first.
     let holds = |t: usize| {
         leaves.get(t).is_some_and(|&l| l <= cell) && leaves.get(t + 1).is_none_or(|&l| l > cell)
     };
-    if d == Dir::E && k.child_index() & 1 == 0 {
-        i as u32 + 1
-    } else if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
+    if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
         i as u32 + 2
     } else {
         gallop_forward(leaves, i, cell) as u32
