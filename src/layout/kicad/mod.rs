@@ -68,8 +68,10 @@ pub struct KicadImport {
     pub report: ImportReport,
 }
 
-/// The most lattice cells an import rasterises (the board's width × height in grid units).
-pub const MAX_CELLS: u64 = 1 << 26;
+/// The most lattice cells an import rasterises (the board's width × height in grid units):
+/// a board of 400 mm square on the 25 µm grid. The import needs about 15 bytes a cell at its
+/// peak, 4 GB here.
+pub const MAX_CELLS: u64 = 1 << 28;
 
 /// Reads a grid pitch: a number and a unit, `nm`, `um` / `µm`, `mm` or `mil`
 /// (`"25um"`, `"0.025mm"`, `"25µm"`), into whole nanometres.

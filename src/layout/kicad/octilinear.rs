@@ -85,12 +85,24 @@ impl Groups {
     }
 }
 
-/// Per quarter of each cell of a `w` × `h` lattice, the net painted there.
+/// Per quarter of each cell of a `w` × `h` lattice, the net painted there: per cell one net
+/// and the quarters it painted, and for the few cells where several nets painted (their copper
+/// comes within a cell of each other) the net of each quarter apart. (Five bytes a cell, where
+/// a net per quarter was sixteen: a large board's lattice has tens of millions of cells.)
 pub(crate) struct Raster {
     pub(crate) w: usize,
     pub(crate) h: usize,
+    /// Per cell: the net that painted it, [`NONE`] if none; for a cell of several nets, its
+    /// index in `mixed`.
     owner: Vec<u32>,
+    /// Per cell: the quarters its net painted, or [`MIXED`].
+    quarters: Vec<u8>,
+    /// Per cell of several nets: (cell, the net of each quarter S, E, N, W).
+    mixed: Vec<(usize, [u32; 4])>,
 }
+
+/// The mark of a cell in which several nets painted.
+const MIXED: u8 = 0x80;
 
 /// Sample rows of a cell row: (y offset, quarter bits and x offsets sampled on it).
 const ROWS: [(f64, [(f64, u8); 2]); 3] = [
@@ -263,7 +275,9 @@ impl Raster {
         Raster {
             w,
             h,
-            owner: vec![NONE; 4 * w * h],
+            owner: vec![NONE; w * h],
+            quarters: vec![0; w * h],
+            mixed: Vec::new(),
         }
     }
 
@@ -276,15 +290,40 @@ impl Raster {
         groups: &mut Groups,
     ) -> Painted {
         let mut quarters = 0;
-        let owner = &mut self.owner;
-        let reach = covered_quarters(rings, self.w, self.h, |cell, bit| {
+        let Raster {
+            w,
+            h,
+            owner,
+            quarters: qs,
+            mixed,
+        } = self;
+        let reach = covered_quarters(rings, *w, *h, |cell, bit| {
             quarters += 1;
-            let q = 4 * cell + bit_index(bit);
-            let o = owner[q];
-            if o == NONE {
-                owner[q] = id;
-            } else if o != id {
+            let (o, q) = (owner[cell], qs[cell]);
+            if q == MIXED {
+                let slot = &mut mixed[o as usize].1[bit_index(bit)];
+                if *slot == NONE {
+                    *slot = id;
+                } else if *slot != id {
+                    groups.union(*slot, id);
+                }
+            } else if o == NONE || o == id {
+                owner[cell] = id;
+                qs[cell] = q | bit;
+            } else if q & bit != 0 {
                 groups.union(o, id);
+            } else {
+                // A second net in this cell: its quarters apart from now on.
+                let mut by = [NONE; 4];
+                for b in [S, E, N, W] {
+                    if q & b != 0 {
+                        by[bit_index(b)] = o;
+                    }
+                }
+                by[bit_index(bit)] = id;
+                owner[cell] = mixed.len() as u32;
+                qs[cell] = MIXED;
+                mixed.push((cell, by));
             }
         });
         Painted { quarters, ..reach }
@@ -292,38 +331,46 @@ impl Raster {
 
     /// Turns quarters into pieces, one net group per cell: groups whose pieces share a cell
     /// meet there, and are joined.
-    pub(crate) fn pieces(&self, groups: &mut Groups) -> Cells {
-        let n = self.w * self.h;
+    pub(crate) fn pieces(self, groups: &mut Groups) -> Cells {
+        let Raster {
+            w,
+            h,
+            owner,
+            quarters,
+            mixed,
+        } = self;
+        // The buffers become the pieces' (mask, group) in place.
         let mut cells = Cells {
-            w: self.w,
-            h: self.h,
-            mask: vec![0; n],
-            root: vec![NONE; n],
+            w,
+            h,
+            mask: quarters,
+            root: owner,
         };
-        // Cells holding quarters of more than one group: only these change as groups join
-        // (joins only merge, so the groups' final partition is the same in any order).
-        let mut mixed: Vec<usize> = Vec::new();
-        let mut joined = false;
-        for c in 0..n {
-            let q = &self.owner[4 * c..4 * c + 4];
-            if q[0] == q[1] && q[1] == q[2] && q[2] == q[3] {
-                // Empty, or one net's whole cell (most cells).
-                if q[0] != NONE {
-                    cells.mask[c] = FULL;
-                    cells.root[c] = groups.find(q[0]);
-                }
+        for c in 0..w * h {
+            let (q, o) = (cells.mask[c], cells.root[c]);
+            if q == MIXED {
                 continue;
             }
-            let (j, several) = self.piece(c, groups, &mut cells);
+            // One net's quarters (or none): the piece they make.
+            let m = if o == NONE { 0 } else { normalize(q) };
+            cells.mask[c] = m;
+            cells.root[c] = if m == 0 { NONE } else { groups.find(o) };
+        }
+        // Cells holding quarters of more than one group: only these change as groups join
+        // (joins only merge, so the groups' final partition is the same in any order).
+        let mut several: Vec<&(usize, [u32; 4])> = Vec::new();
+        let mut joined = false;
+        for m in &mixed {
+            let (j, s) = piece(m, groups, &mut cells);
             joined |= j;
-            if several {
-                mixed.push(c);
+            if s {
+                several.push(m);
             }
         }
         while joined {
             joined = false;
-            for &c in &mixed {
-                joined |= self.piece(c, groups, &mut cells).0;
+            for &m in &several {
+                joined |= piece(m, groups, &mut cells).0;
             }
         }
         for r in cells.root.iter_mut().filter(|r| **r != NONE) {
@@ -331,56 +378,55 @@ impl Raster {
         }
         cells
     }
+}
 
-    /// The piece of cell `c` from its quarters' groups, into `cells`; whether it joined
-    /// groups, and whether quarters of several groups lie in it.
-    fn piece(&self, c: usize, groups: &mut Groups, cells: &mut Cells) -> (bool, bool) {
-        let mut by: [(u32, u8); 4] = [(NONE, 0); 4];
-        let mut k = 0;
-        for (qi, bit) in [S, E, N, W].into_iter().enumerate() {
-            let o = self.owner[4 * c + qi];
-            if o == NONE {
-                continue;
-            }
-            let r = groups.find(o);
-            match by[..k].iter_mut().find(|e| e.0 == r) {
-                Some(e) => e.1 |= bit,
-                None => {
-                    by[k] = (r, bit);
-                    k += 1;
-                }
+/// The piece of cell `c` from the nets of its quarters `q` (S, E, N, W) and their groups, into
+/// `cells`; whether it joined groups, and whether quarters of several groups lie in it.
+fn piece(&(c, q): &(usize, [u32; 4]), groups: &mut Groups, cells: &mut Cells) -> (bool, bool) {
+    let mut by: [(u32, u8); 4] = [(NONE, 0); 4];
+    let mut k = 0;
+    for (o, bit) in q.into_iter().zip([S, E, N, W]) {
+        if o == NONE {
+            continue;
+        }
+        let r = groups.find(o);
+        match by[..k].iter_mut().find(|e| e.0 == r) {
+            Some(e) => e.1 |= bit,
+            None => {
+                by[k] = (r, bit);
+                k += 1;
             }
         }
-        // The groups whose quarters make a piece here (at most four, no allocation).
-        let mut live: [(u32, u8); 4] = [(NONE, 0); 4];
-        let mut nl = 0;
-        for &e in &by[..k] {
-            if normalize(e.1) != 0 {
-                live[nl] = e;
-                nl += 1;
-            }
-        }
-        let mut joined = false;
-        match &live[..nl] {
-            [] => {
-                cells.mask[c] = 0;
-                cells.root[c] = NONE;
-            }
-            [(r, m)] => {
-                cells.mask[c] = normalize(*m);
-                cells.root[c] = *r;
-            }
-            [(r, _), rest @ ..] => {
-                for (o, _) in rest {
-                    joined |= groups.union(*r, *o);
-                }
-                let all = by[..k].iter().fold(0, |a, e| a | e.1);
-                cells.mask[c] = normalize(all);
-                cells.root[c] = groups.find(*r);
-            }
-        }
-        (joined, k > 1)
     }
+    // The groups whose quarters make a piece here (at most four, no allocation).
+    let mut live: [(u32, u8); 4] = [(NONE, 0); 4];
+    let mut nl = 0;
+    for &e in &by[..k] {
+        if normalize(e.1) != 0 {
+            live[nl] = e;
+            nl += 1;
+        }
+    }
+    let mut joined = false;
+    match &live[..nl] {
+        [] => {
+            cells.mask[c] = 0;
+            cells.root[c] = NONE;
+        }
+        [(r, m)] => {
+            cells.mask[c] = normalize(*m);
+            cells.root[c] = *r;
+        }
+        [(r, _), rest @ ..] => {
+            for (o, _) in rest {
+                joined |= groups.union(*r, *o);
+            }
+            let all = by[..k].iter().fold(0, |a, e| a | e.1);
+            cells.mask[c] = normalize(all);
+            cells.root[c] = groups.find(*r);
+        }
+    }
+    (joined, k > 1)
 }
 
 /// A traced component: its net group and rings (outer first, then holes).
@@ -428,6 +474,92 @@ mod tests {
         let rings = cells.trace(&mut g).unwrap();
         assert_eq!(rings.len(), 1);
         assert_eq!(rings[0].1.len(), 1);
+    }
+
+    /// The raster as it was, one net per quarter: the reference for [`Raster`], which keeps
+    /// one net per cell and the quarters apart only where several nets paint a cell.
+    fn reference_pieces(
+        shapes: &[(Vec<Vec<[f64; 2]>>, u32)],
+        w: usize,
+        h: usize,
+        nets: usize,
+    ) -> (Cells, Vec<u32>) {
+        let mut g = Groups::new(nets);
+        let mut owner = vec![NONE; 4 * w * h];
+        for (rings, id) in shapes {
+            covered_quarters(rings, w, h, |cell, bit| {
+                let q = &mut owner[4 * cell + bit_index(bit)];
+                if *q == NONE {
+                    *q = *id;
+                } else if *q != *id {
+                    g.union(*q, *id);
+                }
+            });
+        }
+        let mut cells = Cells {
+            w,
+            h,
+            mask: vec![0; w * h],
+            root: vec![NONE; w * h],
+        };
+        let quarters = |c: usize| {
+            (
+                c,
+                [
+                    owner[4 * c],
+                    owner[4 * c + 1],
+                    owner[4 * c + 2],
+                    owner[4 * c + 3],
+                ],
+            )
+        };
+        let mut joined = true;
+        while joined {
+            joined = false;
+            for c in 0..w * h {
+                joined |= piece(&quarters(c), &mut g, &mut cells).0;
+            }
+        }
+        for r in cells.root.iter_mut().filter(|r| **r != NONE) {
+            *r = g.find(*r);
+        }
+        let groups = (0..nets as u32).map(|i| g.find(i)).collect();
+        (cells, groups)
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn raster_matches_one_net_per_quarter(
+            shapes in proptest::collection::vec(
+                (0.0..8.0f64, 0.0..8.0f64, 0.2..4.0f64, 0.2..4.0f64, 0u32..4, proptest::bool::ANY),
+                1..10,
+            )
+        ) {
+            let (w, h) = (9, 9);
+            // Rectangles and right triangles (whose diagonals cut quarters) of four nets.
+            let shapes: Vec<(Vec<Vec<[f64; 2]>>, u32)> = shapes
+                .into_iter()
+                .map(|(x, y, a, b, id, tri)| {
+                    let ring = if tri {
+                        vec![[x, y], [x + a, y], [x, y + b]]
+                    } else {
+                        vec![[x, y], [x + a, y], [x + a, y + b], [x, y + b]]
+                    };
+                    (vec![ring], id)
+                })
+                .collect();
+            let (want, want_groups) = reference_pieces(&shapes, w, h, 4);
+            let mut g = Groups::new(4);
+            let mut r = Raster::new(w, h);
+            for (rings, id) in &shapes {
+                r.paint(rings, *id, &mut g);
+            }
+            let got = r.pieces(&mut g);
+            proptest::prop_assert_eq!(&got.mask, &want.mask);
+            proptest::prop_assert_eq!(&got.root, &want.root);
+            let got_groups: Vec<u32> = (0..4).map(|i| g.find(i)).collect();
+            proptest::prop_assert_eq!(got_groups, want_groups);
+        }
     }
 
     #[test]

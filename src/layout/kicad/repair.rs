@@ -54,11 +54,17 @@ impl Cells {
     pub(crate) fn repair(&mut self, groups: &mut Groups, limit: Option<&[u8]>) -> Repairs {
         let (w, h) = (self.w as i64, self.h as i64);
         let npts = ((w + 1) * (h + 1)) as usize;
-        // Only corners of pieces can be unclean.
+        // Only corners of pieces can be unclean: all are queued, in lattice order of their
+        // first piece, and taken from the end (points queued again by a repair first). The
+        // first queue holds four bytes a point (tens of millions on a large board): the
+        // point's x, and whether it lies on the row above its piece's (the pieces' rows start
+        // at `row_start`); points queued again are few, as (x, y).
         let mut queued = vec![false; npts];
-        // Points as (x, y): no division per point.
-        let mut work: Vec<(u32, u32)> = Vec::new();
+        let mut first: Vec<u32> = Vec::new();
+        let mut row_start: Vec<usize> = Vec::with_capacity(self.h);
+        const ABOVE: u32 = 1 << 31;
         for (cy, row) in self.mask.chunks(self.w.max(1)).enumerate() {
+            row_start.push(first.len());
             for (cx, &m) in row.iter().enumerate() {
                 if m == 0 {
                     continue;
@@ -67,15 +73,27 @@ impl Cells {
                     let p = (cy + oy) * (self.w + 1) + cx + ox;
                     if !queued[p] {
                         queued[p] = true;
-                        work.push(((cx + ox) as u32, (cy + oy) as u32));
+                        first.push((cx + ox) as u32 | if oy == 1 { ABOVE } else { 0 });
                     }
                 }
             }
         }
+        let mut again: Vec<(u32, u32)> = Vec::new();
+        let mut row = row_start.len();
         let mut forbidden = vec![false; self.mask.len()];
         let mut done = Repairs::default();
-        while let Some((x, y)) = work.pop() {
-            let (x, y) = (x as i64, y as i64);
+        loop {
+            let (x, y) = if let Some((x, y)) = again.pop() {
+                (x as i64, y as i64)
+            } else if let Some(e) = first.pop() {
+                while row > 0 && row_start[row - 1] > first.len() {
+                    row -= 1;
+                }
+                let cy = row.saturating_sub(1) as i64;
+                ((e & !ABOVE) as i64, cy + (e & ABOVE != 0) as i64)
+            } else {
+                break;
+            };
             queued[(y * (w + 1) + x) as usize] = false;
             if self.inside_one_group(x, y) {
                 continue;
@@ -176,7 +194,7 @@ impl Cells {
                     let p = ((cy + oy) * (w + 1) + cx + ox) as usize;
                     if !queued[p] {
                         queued[p] = true;
-                        work.push(((cx + ox) as u32, (cy + oy) as u32));
+                        again.push(((cx + ox) as u32, (cy + oy) as u32));
                     }
                 }
             }

@@ -24,8 +24,12 @@ impl Cells {
         let (w, h) = (self.w as i64, self.h as i64);
         let pw = (w + 1) as usize;
         let npts = pw * (h + 1) as usize;
-        let mut next = vec![u8::MAX; npts];
-        let mut left = vec![0u32; npts];
+        // Per lattice point, the direction of the boundary edge leaving it (an index into
+        // DIRS), or NO_EDGE, or, once traced, TRACED. (The piece on an edge's left follows
+        // from its start and direction: nothing more per point.)
+        const NO_EDGE: u8 = u8::MAX;
+        const TRACED: u8 = u8::MAX - 1;
+        let mut next = vec![NO_EDGE; npts];
         let mask_at = |x: i64, y: i64| self.cell(x, y).map_or(0, |c| self.mask[c]);
         // Connected components, over runs of cells joined across their E and W sides (one
         // union per run and run below it, not per cell): they tell which holes a ring has.
@@ -53,14 +57,13 @@ impl Cells {
             // Each edge of the piece's boundary, with the piece on its left.
             let mut edge = |a: (i64, i64), b: (i64, i64)| {
                 let p = a.1 as usize * pw + a.0 as usize;
-                if next[p] != u8::MAX {
+                if next[p] != NO_EDGE {
                     return Err(format!(
                         "two boundary edges leave lattice point ({}, {})",
                         a.0, a.1
                     ));
                 }
                 next[p] = dir_of(b.0 - a.0, b.1 - a.1);
-                left[p] = c as u32;
                 Ok(())
             };
             if m & S != 0 && mask_at(i, j - 1) & N == 0 {
@@ -86,19 +89,19 @@ impl Cells {
         let mut out: Vec<Component> = Vec::new();
         let mut slot: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
         let mut holes: Vec<(u32, Vec<[i64; 2]>)> = Vec::new();
-        let mut seen = vec![false; npts];
         for s in 0..npts {
-            if next[s] == u8::MAX || seen[s] {
+            let first = next[s];
+            if first == NO_EDGE || first == TRACED {
                 continue;
             }
             let mut pts: Vec<([i64; 2], u8)> = Vec::new();
             let mut p = s;
             loop {
-                if seen[p] {
+                let d = next[p];
+                if d == TRACED {
                     break;
                 }
-                seen[p] = true;
-                let d = next[p];
+                next[p] = TRACED;
                 let Some(&(dx, dy)) = DIRS.get(d as usize) else {
                     return Err(format!("the boundary stops at lattice point {}", p));
                 };
@@ -121,9 +124,16 @@ impl Cells {
                 .filter(|&k| pts[(k + n - 1) % n].1 != pts[k].1)
                 .map(|k| pts[k].0)
                 .collect();
-            let cell = left[s];
-            let group = groups.find(self.root[cell as usize]);
-            let c = comp.find(run_of[cell as usize]);
+            // The piece on the left of the first edge: the cell whose side or diagonal it is.
+            let (sx, sy) = ((s % pw) as i64, (s / pw) as i64);
+            let cell = self
+                .cell(
+                    sx - (2..=5).contains(&first) as i64,
+                    sy - (first >= 4) as i64,
+                )
+                .ok_or_else(|| format!("a boundary edge outside the lattice at ({sx}, {sy})"))?;
+            let group = groups.find(self.root[cell]);
+            let c = comp.find(run_of[cell]);
             if crate::layout::geom::signed_area2(&ring) > 0 {
                 slot.insert(c, out.len());
                 out.push((group, vec![ring]));
