@@ -1,5 +1,5 @@
 //! KiCad import of small hand-written boards (`tests/data/kicad/`): every primitive, KiCad 4
-//! (`module`) and 6–8 (`footprint`) syntax, exact polygons where the shape is octilinear on the
+//! (`module`) and 6–9 (`footprint`) syntax, exact polygons where the shape is octilinear on the
 //! grid, and measured deviation where it is curved.
 
 use mortonmesh::{
@@ -440,4 +440,29 @@ fn a_trapezoid_with_45_degree_sides_is_exact() {
         )]
     );
     assert_eq!(imp.report.layers[0].approximated, 0);
+}
+
+#[test]
+fn kicad9_layer_numbers_are_read_by_name() {
+    // KiCad 9 numbers its layers anew (B.Cu 2, Edge.Cuts 25) and writes strokes, fills and
+    // uuids everywhere: layers are matched by name. A 2 × 1 mm pad at 90° (absolute) on B.Cu
+    // is 1 mm wide, 2 mm tall.
+    let text = r#"(kicad_pcb (version 20241229) (generator "pcbnew") (generator_version "9.0")
+  (layers (0 "F.Cu" signal) (2 "B.Cu" signal) (25 "Edge.Cuts" user))
+  (net 0 "") (net 1 "A")
+  (gr_rect (start 100 100) (end 106.4 106.4) (stroke (width 0.1) (type default)) (fill no)
+    (layer "Edge.Cuts") (uuid "5c0f3a52-6e1b-4d3e-9a0e-000000000001"))
+  (footprint "P" (layer "B.Cu") (uuid "5c0f3a52-6e1b-4d3e-9a0e-000000000002") (at 103 103 90)
+    (pad "1" smd rect (at 0 0 90) (size 2 1) (layers "B.Cu") (net 1 "A")
+      (uuid "5c0f3a52-6e1b-4d3e-9a0e-000000000003")))
+  (segment (start 100.5 100.5) (end 101.5 100.5) (width 0.2) (layer "B.Cu") (net 1)
+    (uuid "5c0f3a52-6e1b-4d3e-9a0e-000000000004")))"#;
+    let imp = import(text, 100_000, &["F.Cu", "B.Cu"]);
+    assert!(imp.layers[0].1.features().is_empty());
+    let a = feature(&imp.layers[1].1, "A");
+    assert_eq!(a.polygons.len(), 2);
+    assert!(a.polygons.contains(&Polygon::new(
+        vec![[25, 24], [35, 24], [35, 44], [25, 44]],
+        vec![]
+    )));
 }
