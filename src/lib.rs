@@ -80,6 +80,6 @@ pub use layout::{
     MAX_COMPONENTS,
 };
 pub use mesh::locate::Locator;
-pub use mesh::{Mesh, MeshStats, MeshTimes, BORDER_TAG};
+pub use mesh::{Mesh, MeshRecords, MeshStats, MeshTimes, BORDER_TAG};
 pub use mesher::{output_format, Mesher, MesherError, MesherOptions, Threads, MAX_PERIMETER};
 pub use tree::{Balance, BalanceStats, LinearTree, PointTree, SideNeighbours};

@@ -198,7 +198,8 @@ impl Mesher {
 
     /// Build, balance and mesh into `mesh`, with `check` on a thread of its own beside the
     /// build and the balance (the validation: those never panic on an invalid layout, they
-    /// describe what is there); if `check` fails, its error and no mesh.
+    /// describe what is there), and then the mesh's boundary records, which need no tree;
+    /// if `check` fails, its error and no mesh.
     fn pipeline<E: From<Error> + Send>(
         &mut self,
         layout: &Layout,
@@ -209,7 +210,15 @@ impl Mesher {
         let mut s = std::mem::take(&mut self.scratch);
         let buffer = std::mem::take(&mut s.balanced);
         let result = self.run(|| {
-            let (valid, tree) = rayon::join(check, || {
+            let records = &mut s.mesh;
+            let beside = || {
+                let valid = check();
+                if valid.is_ok() {
+                    records.prepare_records(layout);
+                }
+                valid
+            };
+            let (valid, tree) = rayon::join(beside, || {
                 let built = LinearTree::from_layout(layout);
                 built.balance_into(balance, buffer).0
             });

@@ -444,8 +444,12 @@ fn check_and_bench_report() {
     }
     assert_eq!(v["engine"], "linear");
     assert_eq!(v["repeat"], 2);
-    // The linear mesh phase, pass by pass; the passes add up to (about) the phase.
-    let passes = ["records", "links", "labels", "domain", "counts", "fill"];
+    // The linear mesh phase, pass by pass; the passes add up to (about) the phase, but for the
+    // boundary records, which a GeoJSON layout's run makes beside the build (after its
+    // validation).
+    assert_eq!(v["seconds"]["records_beside"], true, "{out}");
+    assert!(v["seconds"]["mesh_passes"]["records"].as_f64().unwrap() > 0.0);
+    let passes = ["links", "labels", "domain", "counts", "fill"];
     let sum: f64 = passes
         .iter()
         .map(|k| v["seconds"]["mesh_passes"][k].as_f64().unwrap_or(f64::NAN))

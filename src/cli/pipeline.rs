@@ -10,7 +10,8 @@ use serde::Serialize;
 use mortonmesh::pointer::PointerTree;
 use mortonmesh::{
     import_kicad, parse_geojson, parse_grid, validate_layout, write_mesh_file, Balance, Error,
-    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh, MeshTimes, MAX_PERIMETER,
+    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh, MeshRecords, MeshTimes,
+    MAX_PERIMETER,
 };
 
 /// Which quadtree does the work.
@@ -93,6 +94,9 @@ pub struct Phases {
     pub total: f64,
     /// The validation ran on a thread of its own beside the build and the balance.
     pub validate_beside: bool,
+    /// The mesh's boundary records were made there too, after the validation: their time
+    /// (in `mesh_passes`) is not part of `mesh`.
+    pub records_beside: bool,
     /// The input was a KiCad board: `parse` is its import, which validates what it makes.
     pub kicad_import: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -149,6 +153,7 @@ impl Phases {
             mesh: med(&|p| p.mesh),
             total: med(&|p| p.total),
             validate_beside: runs.iter().any(|p| p.validate_beside),
+            records_beside: runs.iter().any(|p| p.records_beside),
             kicad_import: runs.iter().any(|p| p.kicad_import),
             write,
             mesh_passes,
@@ -397,12 +402,24 @@ impl Job {
             ..Phases::default()
         };
         let make_tree = || self.build_tree(layout, &say);
+        let linear = matches!(self.engine, Engine::Linear);
+        // Beside the build and the balance: the validation, and then the linear mesh's first
+        // pass, which needs no tree.
+        let mut records = None;
         let ((tree, unbalanced, [build, balance]), wall) = if loaded.validated {
             (make_tree(), None)
         } else {
             let t = Instant::now();
-            let ((valid, secs), built) =
-                rayon::join(|| timed(|| validate_layout(layout)), make_tree);
+            let ((valid, secs), built) = rayon::join(
+                || {
+                    let valid = timed(|| validate_layout(layout));
+                    if valid.0.is_ok() && linear {
+                        records = Some(MeshRecords::new(layout));
+                    }
+                    valid
+                },
+                make_tree,
+            );
             p.validate = secs;
             valid.map_err(Failure::Input)?;
             (built, Some(t.elapsed().as_secs_f64()))
@@ -412,7 +429,11 @@ impl Job {
         let (leaves, mesh) = match tree {
             Tree::Linear(tree) => {
                 let n = tree.len();
-                let (mesh, secs) = timed(|| Mesh::from_owned_tree_timed(layout, tree));
+                p.records_beside = records.is_some();
+                let (mesh, secs) = timed(|| match records {
+                    Some(r) => Mesh::from_records_timed(r, tree),
+                    None => Mesh::from_owned_tree_timed(layout, tree),
+                });
                 let (mesh, times) = mesh.map_err(Failure::Internal)?;
                 (p.mesh, p.mesh_passes) = (secs, Some(times));
                 (n, mesh)
@@ -573,7 +594,16 @@ impl BenchReport {
             );
             if let Some(m) = s.mesh_passes.filter(|_| name == "mesh") {
                 for (pass, v) in m.passes() {
-                    out += &format!("    {pass:7} {:>10.4} s  {:>5.1}%\n", v, 100.0 * v / total);
+                    let beside = if pass == "records" && s.records_beside {
+                        "  (beside build and balance, after the validation)"
+                    } else {
+                        ""
+                    };
+                    out += &format!(
+                        "    {pass:7} {:>10.4} s  {:>5.1}%{beside}\n",
+                        v,
+                        100.0 * v / total
+                    );
                 }
             }
         }

@@ -242,7 +242,10 @@ impl Mesh {
         scratch: &mut MeshScratch,
         out: &mut Mesh,
     ) -> Result<MeshTimes, Error> {
-        check_tree(layout, tree)?;
+        if let Err(e) = check_tree(layout, tree) {
+            scratch.ready = false;
+            return Err(e);
+        }
         Mesh::mesh_leaves(layout, Cow::Borrowed(tree.leaves()), scratch, out).0
     }
 
@@ -256,6 +259,7 @@ impl Mesh {
         out: &mut Mesh,
     ) -> (Result<MeshTimes, Error>, Vec<Key>) {
         if let Err(e) = check_tree(layout, &tree) {
+            scratch.ready = false;
             return (Err(e), tree.into_leaves());
         }
         let (result, leaves) =
@@ -311,10 +315,12 @@ impl Ctx<'_> {
             clock = now;
         };
 
-        boundary_cells_into(layout, &mut self.cells);
         let mut dcells = std::mem::take(&mut scratch.dcells);
-        if let Some(d) = layout.domain_layout() {
-            boundary_cells_into(&d, &mut dcells);
+        if !std::mem::take(&mut scratch.ready) {
+            boundary_cells_into(layout, &mut self.cells);
+            if let Some(d) = layout.domain_layout() {
+                boundary_cells_into(&d, &mut dcells);
+            }
         }
         lap(&mut times.records);
 
@@ -391,6 +397,8 @@ fn check_tree(layout: &Layout, tree: &LinearTree) -> Result<(), Error> {
 /// boards reuses their allocations instead of faulting in fresh memory for each.
 #[derive(Debug, Default)]
 pub(crate) struct MeshScratch {
+    /// The records below are the next call's layout's already ([`MeshScratch::prepare_records`]).
+    ready: bool,
     cells: Vec<CellInfo>,
     dcells: Vec<CellInfo>,
     links: Links,
@@ -401,10 +409,87 @@ pub(crate) struct MeshScratch {
     vused: Vec<u8>,
 }
 
+impl MeshScratch {
+    /// Makes the boundary records of `layout` (a valid one) and of its domain, for the next
+    /// mesh pass, which then skips its first pass: a pipeline makes them beside the build and
+    /// the balance, which need nothing of them.
+    pub(crate) fn prepare_records(&mut self, layout: &Layout) {
+        boundary_cells_into(layout, &mut self.cells);
+        if let Some(d) = layout.domain_layout() {
+            boundary_cells_into(&d, &mut self.dcells);
+        }
+        self.ready = true;
+    }
+}
+
+/// The mesh pass's first pass, made ahead: the boundary records of a layout and of its domain
+/// (every unit cell their boundaries pass through, sorted by cell). They need no tree, so a
+/// pipeline can make them beside the build and the balance, as the command line and
+/// [`crate::Mesher`] do; [`Mesh::from_records_timed`] then meshes the tree with them.
+///
+/// ```
+/// use mortonmesh::{Balance, LayoutBuilder, LinearTree, Mesh, MeshRecords};
+/// let layout = LayoutBuilder::new(16)
+///     .feature("pad", Some(1), vec![vec![vec![[1, 1], [5, 1], [5, 3], [1, 3]]]])
+///     .build()?;
+/// let (records, tree) = rayon::join(
+///     || MeshRecords::new(&layout),
+///     || LinearTree::from_layout(&layout).balance(Balance::Edge),
+/// );
+/// let (mesh, _times) = Mesh::from_records_timed(records, tree)?;
+/// assert_eq!(mesh, Mesh::from_layout(&layout)?);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug)]
+pub struct MeshRecords<'a> {
+    layout: &'a Layout,
+    scratch: MeshScratch,
+    seconds: f64,
+}
+
+impl<'a> MeshRecords<'a> {
+    /// The records of `layout`, a valid layout.
+    pub fn new(layout: &'a Layout) -> MeshRecords<'a> {
+        let t = Instant::now();
+        let mut scratch = MeshScratch::default();
+        scratch.prepare_records(layout);
+        MeshRecords {
+            layout,
+            scratch,
+            seconds: t.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The layout they are the records of.
+    pub fn layout(&self) -> &'a Layout {
+        self.layout
+    }
+}
+
+impl Mesh {
+    /// [`Mesh::from_owned_tree_timed`] for the layout of `records`, whose first pass they are:
+    /// its time in [`MeshTimes::records`] is the time they took.
+    pub fn from_records_timed(
+        records: MeshRecords<'_>,
+        tree: LinearTree,
+    ) -> Result<(Mesh, MeshTimes), Error> {
+        let MeshRecords {
+            layout,
+            mut scratch,
+            seconds,
+        } = records;
+        let mut mesh = Mesh::default();
+        let mut times = Mesh::from_owned_tree_in(layout, tree, &mut scratch, &mut mesh).0?;
+        times.records = seconds;
+        Ok((mesh, times))
+    }
+}
+
 /// Seconds each pass of [`Mesh::from_tree_timed`] took (serialized as an object of them).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct MeshTimes {
-    /// Boundary records of the features (and of the domain), sorted by cell.
+    /// Boundary records of the features (and of the domain), sorted by cell (made ahead by
+    /// [`MeshRecords`] where they were: then the time that took, not part of the pass's).
     pub records: f64,
     /// East and north links, finer and border flags.
     pub links: f64,
