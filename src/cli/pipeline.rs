@@ -94,8 +94,9 @@ pub struct Phases {
     pub total: f64,
     /// The validation ran on a thread of its own beside the build and the balance.
     pub validate_beside: bool,
-    /// The mesh's boundary records were made there too, after the validation: their time
-    /// (in `mesh_passes`) is not part of `mesh`.
+    /// The linear mesh's boundary records were made beside the build and the balance (after
+    /// the validation, where that ran there): their time (in `mesh_passes`) is not part of
+    /// `mesh`.
     pub records_beside: bool,
     /// The input was a KiCad board: `parse` is its import, which validates what it makes.
     pub kicad_import: bool,
@@ -107,13 +108,14 @@ pub struct Phases {
 }
 
 impl Phases {
-    /// Sets the total from the phases; `tree`: the wall clock of validation, build and
-    /// balance when the validation ran beside the other two.
-    fn finish(mut self, tree: Option<f64>) -> Phases {
+    /// Sets the total from the phases; `tree`: the wall clock of the build and the balance
+    /// and, beside them, of the records and (if `validated_here`) the validation; else the
+    /// validation ran before (when the layout was read).
+    fn finish(mut self, tree: f64, validated_here: bool) -> Phases {
         // On one thread the two sides of the join run one after the other.
-        self.validate_beside = tree.is_some() && rayon::current_num_threads() > 1;
-        let tree = tree.unwrap_or(self.validate + self.build + self.balance);
-        self.total = self.parse + tree + self.mesh;
+        self.validate_beside = validated_here && rayon::current_num_threads() > 1;
+        let before = if validated_here { 0.0 } else { self.validate };
+        self.total = self.parse + before + tree + self.mesh;
         self
     }
 
@@ -403,27 +405,27 @@ impl Job {
         };
         let make_tree = || self.build_tree(layout, &say);
         let linear = matches!(self.engine, Engine::Linear);
-        // Beside the build and the balance: the validation, and then the linear mesh's first
-        // pass, which needs no tree.
+        // Beside the build and the balance: the validation (of a layout not validated yet),
+        // and then the linear mesh's first pass, which needs no tree.
         let mut records = None;
-        let ((tree, unbalanced, [build, balance]), wall) = if loaded.validated {
-            (make_tree(), None)
-        } else {
-            let t = Instant::now();
-            let ((valid, secs), built) = rayon::join(
-                || {
-                    let valid = timed(|| validate_layout(layout));
-                    if valid.0.is_ok() && linear {
-                        records = Some(MeshRecords::new(layout));
-                    }
-                    valid
-                },
-                make_tree,
-            );
-            p.validate = secs;
-            valid.map_err(Failure::Input)?;
-            (built, Some(t.elapsed().as_secs_f64()))
-        };
+        let t = Instant::now();
+        let ((valid, secs), (tree, unbalanced, [build, balance])) = rayon::join(
+            || {
+                let valid = if loaded.validated {
+                    (Ok(()), p.validate)
+                } else {
+                    timed(|| validate_layout(layout))
+                };
+                if valid.0.is_ok() && linear {
+                    records = Some(MeshRecords::new(layout));
+                }
+                valid
+            },
+            make_tree,
+        );
+        let wall = t.elapsed().as_secs_f64();
+        p.validate = secs;
+        valid.map_err(Failure::Input)?;
         (p.build, p.balance) = (build, balance);
         say("meshing");
         let (leaves, mesh) = match tree {
@@ -462,7 +464,7 @@ impl Job {
             leaves,
             vertices: mesh.vertices.len(),
             triangles: mesh.triangle_count(),
-            phases: p.finish(wall),
+            phases: p.finish(wall, !loaded.validated),
             bytes_written: bytes,
         })
     }
@@ -595,7 +597,7 @@ impl BenchReport {
             if let Some(m) = s.mesh_passes.filter(|_| name == "mesh") {
                 for (pass, v) in m.passes() {
                     let beside = if pass == "records" && s.records_beside {
-                        "  (beside build and balance, after the validation)"
+                        "  (beside build and balance)"
                     } else {
                         ""
                     };

@@ -459,11 +459,6 @@ impl<'a> MeshRecords<'a> {
             seconds: t.elapsed().as_secs_f64(),
         }
     }
-
-    /// The layout they are the records of.
-    pub fn layout(&self) -> &'a Layout {
-        self.layout
-    }
 }
 
 impl Mesh {

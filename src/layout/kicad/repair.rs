@@ -79,17 +79,17 @@ impl Cells {
             }
         }
         let mut again: Vec<(u32, u32)> = Vec::new();
-        let mut row = row_start.len();
+        let mut cell_row = row_start.len();
         let mut forbidden = vec![false; self.mask.len()];
         let mut done = Repairs::default();
         loop {
             let (x, y) = if let Some((x, y)) = again.pop() {
                 (x as i64, y as i64)
             } else if let Some(e) = first.pop() {
-                while row > 0 && row_start[row - 1] > first.len() {
-                    row -= 1;
+                while cell_row > 0 && row_start[cell_row - 1] > first.len() {
+                    cell_row -= 1;
                 }
-                let cy = row.saturating_sub(1) as i64;
+                let cy = cell_row.saturating_sub(1) as i64;
                 ((e & !ABOVE) as i64, cy + (e & ABOVE != 0) as i64)
             } else {
                 break;

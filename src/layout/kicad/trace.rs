@@ -30,60 +30,75 @@ impl Cells {
         const NO_EDGE: u8 = u8::MAX;
         const TRACED: u8 = u8::MAX - 1;
         let mut next = vec![NO_EDGE; npts];
-        let mask_at = |x: i64, y: i64| self.cell(x, y).map_or(0, |c| self.mask[c]);
         // Connected components, over runs of cells joined across their E and W sides (one
         // union per run and run below it, not per cell): they tell which holes a ring has.
         let mut comp = Groups::new(0);
         let mut run_of = vec![0u32; self.mask.len()];
         let mut last_union = (NONE, NONE);
-        for (c, (i, j)) in (0..h).flat_map(|j| (0..w).map(move |i| (i, j))).enumerate() {
-            let m = self.mask[c];
-            if m == 0 {
-                continue;
-            }
-            let run = if m & W != 0 && mask_at(i - 1, j) & E != 0 {
-                run_of[c - 1]
+        // The rows below and above each row (empty beyond the lattice), and each cell's left
+        // and right neighbours, read from slices: no bounds test per neighbour.
+        let blank = vec![0u8; self.w];
+        let row = |j: i64| {
+            if (0..h).contains(&j) {
+                &self.mask[j as usize * self.w..][..self.w]
             } else {
-                comp.add()
-            };
-            run_of[c] = run;
-            if m & S != 0 && mask_at(i, j - 1) & N != 0 {
-                let below = run_of[c - self.w];
-                if last_union != (run, below) {
-                    comp.union(run, below);
-                    last_union = (run, below);
+                &blank[..]
+            }
+        };
+        for j in 0..h {
+            let (below, here, above) = (row(j - 1), row(j), row(j + 1));
+            for (iu, &m) in here.iter().enumerate() {
+                if m == 0 {
+                    continue;
                 }
-            }
-            // Each edge of the piece's boundary, with the piece on its left.
-            let mut edge = |a: (i64, i64), b: (i64, i64)| {
-                let p = a.1 as usize * pw + a.0 as usize;
-                if next[p] != NO_EDGE {
-                    return Err(format!(
-                        "two boundary edges leave lattice point ({}, {})",
-                        a.0, a.1
-                    ));
+                let (i, c) = (iu as i64, j as usize * self.w + iu);
+                let left = if iu > 0 { here[iu - 1] } else { 0 };
+                let right = here.get(iu + 1).copied().unwrap_or(0);
+                let (under, over) = (below[iu], above[iu]);
+                let run = if m & W != 0 && left & E != 0 {
+                    run_of[c - 1]
+                } else {
+                    comp.add()
+                };
+                run_of[c] = run;
+                if m & S != 0 && under & N != 0 {
+                    let below = run_of[c - self.w];
+                    if last_union != (run, below) {
+                        comp.union(run, below);
+                        last_union = (run, below);
+                    }
                 }
-                next[p] = dir_of(b.0 - a.0, b.1 - a.1);
-                Ok(())
-            };
-            if m & S != 0 && mask_at(i, j - 1) & N == 0 {
-                edge((i, j), (i + 1, j))?;
-            }
-            if m & E != 0 && mask_at(i + 1, j) & W == 0 {
-                edge((i + 1, j), (i + 1, j + 1))?;
-            }
-            if m & N != 0 && mask_at(i, j + 1) & S == 0 {
-                edge((i + 1, j + 1), (i, j + 1))?;
-            }
-            if m & W != 0 && mask_at(i - 1, j) & E == 0 {
-                edge((i, j + 1), (i, j))?;
-            }
-            match m {
-                3 => edge((i + 1, j + 1), (i, j))?,
-                6 => edge((i, j + 1), (i + 1, j))?,
-                12 => edge((i, j), (i + 1, j + 1))?,
-                9 => edge((i + 1, j), (i, j + 1))?,
-                _ => {}
+                // Each edge of the piece's boundary, with the piece on its left.
+                let mut edge = |a: (i64, i64), b: (i64, i64)| {
+                    let p = a.1 as usize * pw + a.0 as usize;
+                    if next[p] != NO_EDGE {
+                        return Err(format!(
+                            "two boundary edges leave lattice point ({}, {})",
+                            a.0, a.1
+                        ));
+                    }
+                    next[p] = dir_of(b.0 - a.0, b.1 - a.1);
+                    Ok(())
+                };
+                if m & S != 0 && under & N == 0 {
+                    edge((i, j), (i + 1, j))?;
+                }
+                if m & E != 0 && right & W == 0 {
+                    edge((i + 1, j), (i + 1, j + 1))?;
+                }
+                if m & N != 0 && over & S == 0 {
+                    edge((i + 1, j + 1), (i, j + 1))?;
+                }
+                if m & W != 0 && left & E == 0 {
+                    edge((i, j + 1), (i, j))?;
+                }
+                match m {
+                    3 => edge((i + 1, j + 1), (i, j))?,
+                    6 => edge((i, j + 1), (i + 1, j))?,
+                    12 => edge((i, j), (i + 1, j + 1))?,
+                    9 => edge((i + 1, j), (i, j + 1))?,
+                    _ => {}
+                }
             }
         }
         let mut out: Vec<Component> = Vec::new();
