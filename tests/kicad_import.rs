@@ -1,5 +1,5 @@
 //! KiCad import of small hand-written boards (`tests/data/kicad/`): every primitive, KiCad 4
-//! (`module`) and 6–9 (`footprint`) syntax, exact polygons where the shape is octilinear on the
+//! (`module`) and 6–10 (`footprint`) syntax, exact polygons where the shape is octilinear on the
 //! grid, and measured deviation where it is curved.
 
 use mortonmesh::{
@@ -465,4 +465,31 @@ fn kicad9_layer_numbers_are_read_by_name() {
         vec![[25, 24], [35, 24], [35, 44], [25, 44]],
         vec![]
     )));
+}
+
+#[test]
+fn a_kicad10_board_from_another_project_meshes_on_its_outline() {
+    // A routed two-layer board written by KiCad 10 (version 20260206) for kicad-tools' own
+    // tests (MIT, notice beside it): pads, tracks, vias and a zone fill on each layer.
+    let imp = import(
+        &data("v10_voltage_divider.kicad_pcb"),
+        25_000,
+        &["F.Cu", "B.Cu"],
+    );
+    assert_eq!(imp.report.board_units, [1200, 1000]);
+    for (name, l) in &imp.layers {
+        let names: Vec<&str> = l.features().iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["GND", "VIN", "VOUT"], "{name}");
+        assert_eq!(area(l.domain().unwrap()), 1200.0 * 1000.0);
+        let tree = LinearTree::from_layout(l).balance(Balance::Edge);
+        let mesh = mortonmesh::Mesh::from_tree(l, &tree).unwrap();
+        mesh.validate(l).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    let zone_fills = |k: usize| {
+        imp.report.layers[k]
+            .shapes_by_kind
+            .get("zone fill")
+            .copied()
+    };
+    assert_eq!((zone_fills(0), zone_fills(1)), (Some(1), Some(1)));
 }

@@ -1,6 +1,6 @@
 //! The board file model: the copper layers, the nets, and every copper item (pads, tracks,
 //! vias, zone fills, graphics of the board and of footprints) as float shapes on the layers
-//! it covers, plus the Edge.Cuts items that make the outline. KiCad 4/5 (`module`) and 6–9
+//! it covers, plus the Edge.Cuts items that make the outline. KiCad 4/5 (`module`) and 6–10
 //! (`footprint`) syntax.
 
 use std::collections::{BTreeMap, HashMap};
