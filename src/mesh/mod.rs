@@ -397,7 +397,8 @@ fn check_tree(layout: &Layout, tree: &LinearTree) -> Result<(), Error> {
 /// boards reuses their allocations instead of faulting in fresh memory for each.
 #[derive(Debug, Default)]
 pub(crate) struct MeshScratch {
-    /// The records below are the next call's layout's already ([`MeshScratch::prepare_records`]).
+    /// Whether `cells` and `dcells` hold the next call's records already, made ahead by
+    /// [`MeshScratch::prepare_records`].
     ready: bool,
     cells: Vec<CellInfo>,
     dcells: Vec<CellInfo>,
