@@ -4,7 +4,7 @@
 //! rings. Outer rings turn counter-clockwise, holes clockwise, and each ring belongs to the
 //! connected component of the piece on its left.
 
-use super::octilinear::{Cells, Component, Groups, E, N, NONE, S, W};
+use super::octilinear::{Cells, Component, Groups, E, FULL, N, NONE, S, W};
 
 impl Cells {
     /// The boundary rings, per component: `(group, outer ring, holes)`, rings open, with
@@ -47,11 +47,38 @@ impl Cells {
         };
         for j in 0..h {
             let (below, here, above) = (row(j - 1), row(j), row(j + 1));
-            for (iu, &m) in here.iter().enumerate() {
+            let mut iu = 0;
+            while iu < here.len() {
+                let m = here[iu];
+                let c = j as usize * self.w + iu;
                 if m == 0 {
+                    iu += 1;
                     continue;
                 }
-                let (i, c) = (iu as i64, j as usize * self.w + iu);
+                // A stretch of whole cells with whole cells on all four sides (inside a pour, or
+                // the outline's lattice): no edge, and the run of the cell before it, joined
+                // once to the run below (the whole cells below are one run too).
+                let inside = |k: usize| {
+                    here[k] == FULL
+                        && below[k] == FULL
+                        && above[k] == FULL
+                        && here.get(k + 1) == Some(&FULL)
+                };
+                if m == FULL && iu > 0 && here[iu - 1] == FULL {
+                    let n = (iu..here.len()).take_while(|&k| inside(k)).count();
+                    if n > 0 {
+                        let run = run_of[c - 1];
+                        run_of[c..c + n].fill(run);
+                        let below = run_of[c - self.w];
+                        if last_union != (run, below) {
+                            comp.union(run, below);
+                            last_union = (run, below);
+                        }
+                        iu += n;
+                        continue;
+                    }
+                }
+                let i = iu as i64;
                 let left = if iu > 0 { here[iu - 1] } else { 0 };
                 let right = here.get(iu + 1).copied().unwrap_or(0);
                 let (under, over) = (below[iu], above[iu]);
@@ -99,6 +126,7 @@ impl Cells {
                     9 => edge((i + 1, j), (i, j + 1))?,
                     _ => {}
                 }
+                iu += 1;
             }
         }
         let mut out: Vec<Component> = Vec::new();
