@@ -158,8 +158,9 @@ fn cell_span(lo: f64, hi: f64, n: usize) -> Option<(usize, usize)> {
         .then(|| (l.max(0.0) as usize, (h as usize).min(n - 1)))
 }
 
-/// Calls `covered(cell, quarter bit)` for every quarter of a `w` × `h` lattice whose centroid
-/// the even-odd fill of `rings` (unit coordinates) holds; returns what that painted besides
+/// Calls `covered(cells, quarter bit)` for every run of cells (consecutive in a row) of a
+/// `w` × `h` lattice whose quarter `bit` has its centroid in the even-odd fill of `rings`
+/// (unit coordinates); returns what that painted besides
 /// the quarters: whether the rings reach past the lattice by more than a sample's offset (the
 /// lattice is the outline's bounding box, so that is reaching outside the outline), and the
 /// cells the quarters may lie in.
@@ -167,7 +168,7 @@ fn covered_quarters(
     rings: &[Vec<[f64; 2]>],
     w: usize,
     h: usize,
-    mut covered: impl FnMut(usize, u8),
+    mut covered: impl FnMut(std::ops::Range<usize>, u8),
 ) -> Painted {
     let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -237,9 +238,7 @@ fn covered_quarters(
                 if i0 > i1 {
                     continue;
                 }
-                for i in i0 as usize..=i1 as usize {
-                    covered(j * w + i, bit);
-                }
+                covered(j * w + i0 as usize..j * w + i1 as usize + 1, bit);
             }
         }
     }
@@ -250,7 +249,9 @@ fn covered_quarters(
 /// outline) does not.
 pub(crate) fn reaches_outside(rings: &[Vec<[f64; 2]>], w: usize, h: usize, limit: &[u8]) -> bool {
     let mut outside = false;
-    covered_quarters(rings, w, h, |cell, bit| outside |= limit[cell] & bit == 0);
+    covered_quarters(rings, w, h, |cells, bit| {
+        outside |= limit[cells].iter().any(|&l| l & bit == 0)
+    });
     outside
 }
 
@@ -259,7 +260,9 @@ pub(crate) fn reaches_outside(rings: &[Vec<[f64; 2]>], w: usize, h: usize, limit
 /// the raster's four owners per cell.
 pub(crate) fn single_net_pieces(rings: &[Vec<[f64; 2]>], w: usize, h: usize) -> Cells {
     let mut mask = vec![0u8; w * h];
-    covered_quarters(rings, w, h, |cell, bit| mask[cell] |= bit);
+    covered_quarters(rings, w, h, |cells, bit| {
+        mask[cells].iter_mut().for_each(|m| *m |= bit)
+    });
     let mut root = vec![NONE; w * h];
     for (m, r) in mask.iter_mut().zip(&mut root) {
         *m = normalize(*m);
@@ -297,33 +300,35 @@ impl Raster {
             quarters: qs,
             mixed,
         } = self;
-        let reach = covered_quarters(rings, *w, *h, |cell, bit| {
-            quarters += 1;
-            let (o, q) = (owner[cell], qs[cell]);
-            if q == MIXED {
-                let slot = &mut mixed[o as usize].1[bit_index(bit)];
-                if *slot == NONE {
-                    *slot = id;
-                } else if *slot != id {
-                    groups.union(*slot, id);
-                }
-            } else if o == NONE || o == id {
-                owner[cell] = id;
-                qs[cell] = q | bit;
-            } else if q & bit != 0 {
-                groups.union(o, id);
-            } else {
-                // A second net in this cell: its quarters apart from now on.
-                let mut by = [NONE; 4];
-                for b in [S, E, N, W] {
-                    if q & b != 0 {
-                        by[bit_index(b)] = o;
+        let reach = covered_quarters(rings, *w, *h, |cells, bit| {
+            quarters += cells.len();
+            for cell in cells {
+                let (o, q) = (owner[cell], qs[cell]);
+                if q == MIXED {
+                    let slot = &mut mixed[o as usize].1[bit_index(bit)];
+                    if *slot == NONE {
+                        *slot = id;
+                    } else if *slot != id {
+                        groups.union(*slot, id);
                     }
+                } else if o == NONE || o == id {
+                    owner[cell] = id;
+                    qs[cell] = q | bit;
+                } else if q & bit != 0 {
+                    groups.union(o, id);
+                } else {
+                    // A second net in this cell: its quarters apart from now on.
+                    let mut by = [NONE; 4];
+                    for b in [S, E, N, W] {
+                        if q & b != 0 {
+                            by[bit_index(b)] = o;
+                        }
+                    }
+                    by[bit_index(bit)] = id;
+                    owner[cell] = mixed.len() as u32;
+                    qs[cell] = MIXED;
+                    mixed.push((cell, by));
                 }
-                by[bit_index(bit)] = id;
-                owner[cell] = mixed.len() as u32;
-                qs[cell] = MIXED;
-                mixed.push((cell, by));
             }
         });
         Painted { quarters, ..reach }
@@ -487,12 +492,14 @@ mod tests {
         let mut g = Groups::new(nets);
         let mut owner = vec![NONE; 4 * w * h];
         for (rings, id) in shapes {
-            covered_quarters(rings, w, h, |cell, bit| {
-                let q = &mut owner[4 * cell + bit_index(bit)];
-                if *q == NONE {
-                    *q = *id;
-                } else if *q != *id {
-                    g.union(*q, *id);
+            covered_quarters(rings, w, h, |cells, bit| {
+                for cell in cells {
+                    let q = &mut owner[4 * cell + bit_index(bit)];
+                    if *q == NONE {
+                        *q = *id;
+                    } else if *q != *id {
+                        g.union(*q, *id);
+                    }
                 }
             });
         }
