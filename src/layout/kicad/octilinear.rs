@@ -160,10 +160,9 @@ fn cell_span(lo: f64, hi: f64, n: usize) -> Option<(usize, usize)> {
 
 /// Calls `covered(cells, quarter bit)` for every run of cells (consecutive in a row) of a
 /// `w` × `h` lattice whose quarter `bit` has its centroid in the even-odd fill of `rings`
-/// (unit coordinates); returns what that painted besides
-/// the quarters: whether the rings reach past the lattice by more than a sample's offset (the
-/// lattice is the outline's bounding box, so that is reaching outside the outline), and the
-/// cells the quarters may lie in.
+/// (unit coordinates); returns what that painted besides the quarters: whether the rings reach
+/// past the lattice by more than a sample's offset (the lattice is the outline's bounding box,
+/// so that is reaching outside the outline), and the cells the quarters may lie in.
 fn covered_quarters(
     rings: &[Vec<[f64; 2]>],
     w: usize,
