@@ -57,40 +57,48 @@ impl Cells {
         // Only corners of pieces can be unclean: all are queued, in lattice order of their
         // first piece, and taken from the end (points queued again by a repair first). The
         // first queue holds four bytes a point (tens of millions on a large board): the
-        // point's x, and whether it lies on the row above its piece's (the pieces' rows start
-        // at `row_start`); points queued again are few, as (x, y).
+        // point's x, and whether it lies on the row above its piece's (each row of pieces
+        // starts with a mark); points queued again are few, as (x, y).
         let mut queued = vec![false; npts];
         let mut first: Vec<u32> = Vec::new();
-        let mut row_start: Vec<usize> = Vec::with_capacity(self.h);
         const ABOVE: u32 = 1 << 31;
+        // Each row's points follow a mark (taken from the end, the marks count the rows down).
+        const ROW: u32 = u32::MAX;
+        let pw = self.w + 1;
         for (cy, row) in self.mask.chunks(self.w.max(1)).enumerate() {
-            row_start.push(first.len());
+            first.push(ROW);
+            let (here, above) = (cy * pw, (cy + 1) * pw);
             for (cx, &m) in row.iter().enumerate() {
                 if m == 0 {
                     continue;
                 }
-                for (ox, oy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let p = (cy + oy) * (self.w + 1) + cx + ox;
+                let mut queue = |p: usize, e: u32| {
                     if !queued[p] {
                         queued[p] = true;
-                        first.push((cx + ox) as u32 | if oy == 1 { ABOVE } else { 0 });
+                        first.push(e);
                     }
-                }
+                };
+                queue(here + cx, cx as u32);
+                queue(here + cx + 1, cx as u32 + 1);
+                queue(above + cx, cx as u32 | ABOVE);
+                queue(above + cx + 1, (cx as u32 + 1) | ABOVE);
             }
         }
         let mut again: Vec<(u32, u32)> = Vec::new();
-        let mut cell_row = row_start.len();
+        // The rows of pieces whose points are not all taken: the last of them is the popped
+        // point's.
+        let mut rows = self.h as i64;
         let mut forbidden = vec![false; self.mask.len()];
         let mut done = Repairs::default();
         loop {
             let (x, y) = if let Some((x, y)) = again.pop() {
                 (x as i64, y as i64)
             } else if let Some(e) = first.pop() {
-                while cell_row > 0 && row_start[cell_row - 1] > first.len() {
-                    cell_row -= 1;
+                if e == ROW {
+                    rows -= 1;
+                    continue;
                 }
-                let cy = cell_row.saturating_sub(1) as i64;
-                ((e & !ABOVE) as i64, cy + (e & ABOVE != 0) as i64)
+                ((e & !ABOVE) as i64, rows - 1 + (e & ABOVE != 0) as i64)
             } else {
                 break;
             };
