@@ -432,10 +432,8 @@ impl Job {
             Tree::Linear(tree) => {
                 let n = tree.len();
                 p.records_beside = records.is_some();
-                let (mesh, secs) = timed(|| match records {
-                    Some(r) => Mesh::from_records_timed(r, tree),
-                    None => Mesh::from_owned_tree_timed(layout, tree),
-                });
+                let records = records.unwrap_or_else(|| MeshRecords::new(layout));
+                let (mesh, secs) = timed(|| Mesh::from_records_timed(records, tree));
                 let (mesh, times) = mesh.map_err(Failure::Internal)?;
                 (p.mesh, p.mesh_passes) = (secs, Some(times));
                 (n, mesh)

@@ -317,10 +317,7 @@ impl Ctx<'_> {
 
         let mut dcells = std::mem::take(&mut scratch.dcells);
         if !std::mem::take(&mut scratch.ready) {
-            boundary_cells_into(layout, &mut self.cells);
-            if let Some(d) = layout.domain_layout() {
-                boundary_cells_into(&d, &mut dcells);
-            }
+            records_into(layout, &mut self.cells, &mut dcells);
         }
         lap(&mut times.records);
 
@@ -415,11 +412,17 @@ impl MeshScratch {
     /// mesh pass, which then skips its first pass: a pipeline makes them beside the build and
     /// the balance, which need nothing of them.
     pub(crate) fn prepare_records(&mut self, layout: &Layout) {
-        boundary_cells_into(layout, &mut self.cells);
-        if let Some(d) = layout.domain_layout() {
-            boundary_cells_into(&d, &mut self.dcells);
-        }
+        records_into(layout, &mut self.cells, &mut self.dcells);
         self.ready = true;
+    }
+}
+
+/// The boundary records of `layout`'s features into `cells`, and of its domain (if any) into
+/// `dcells`.
+fn records_into(layout: &Layout, cells: &mut Vec<CellInfo>, dcells: &mut Vec<CellInfo>) {
+    boundary_cells_into(layout, cells);
+    if let Some(d) = layout.domain_layout() {
+        boundary_cells_into(&d, dcells);
     }
 }
 

@@ -355,10 +355,11 @@ impl Raster {
             if q == MIXED {
                 continue;
             }
-            // One net's quarters (or none): the piece they make.
+            // One net's quarters (or none): the piece they make (its net's group found at the
+            // end, once groups are joined).
             let m = if o == NONE { 0 } else { normalize(q) };
             cells.mask[c] = m;
-            cells.root[c] = if m == 0 { NONE } else { groups.find(o) };
+            cells.root[c] = if m == 0 { NONE } else { o };
         }
         // Cells holding quarters of more than one group: only these change as groups join
         // (joins only merge, so the groups' final partition is the same in any order).

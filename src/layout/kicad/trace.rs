@@ -69,11 +69,7 @@ impl Cells {
                     if n > 0 {
                         let run = run_of[c - 1];
                         run_of[c..c + n].fill(run);
-                        let below = run_of[c - self.w];
-                        if last_union != (run, below) {
-                            comp.union(run, below);
-                            last_union = (run, below);
-                        }
+                        join_runs(&mut comp, &mut last_union, (run, run_of[c - self.w]));
                         iu += n;
                         continue;
                     }
@@ -89,11 +85,7 @@ impl Cells {
                 };
                 run_of[c] = run;
                 if m & S != 0 && under & N != 0 {
-                    let below = run_of[c - self.w];
-                    if last_union != (run, below) {
-                        comp.union(run, below);
-                        last_union = (run, below);
-                    }
+                    join_runs(&mut comp, &mut last_union, (run, run_of[c - self.w]));
                 }
                 // Each edge of the piece's boundary, with the piece on its left.
                 let mut edge = |a: (i64, i64), b: (i64, i64)| {
@@ -191,5 +183,14 @@ impl Cells {
             }
         }
         Ok(out)
+    }
+}
+
+/// Joins a run of cells to the run below it, unless that pair was the last joined (a run meets
+/// the run below along its whole length: one union, not one per cell).
+fn join_runs(comp: &mut Groups, last: &mut (u32, u32), pair: (u32, u32)) {
+    if *last != pair {
+        comp.union(pair.0, pair.1);
+        *last = pair;
     }
 }
