@@ -453,6 +453,46 @@ impl Cells {
     }
 }
 
+/// The eight bytes of `s` from `i` as one word, if there are eight: the lattice's long runs
+/// (empty rows, whole pours, the outline's inside) are read a word at a time.
+#[inline]
+pub(crate) fn word(s: &[u8], i: usize) -> Option<u64> {
+    let bytes: [u8; 8] = s.get(i..i + 8)?.try_into().ok()?;
+    Some(u64::from_ne_bytes(bytes))
+}
+
+/// Eight whole cells' masks as one [`word`].
+pub(crate) const FULL8: u64 = u64::from_ne_bytes([FULL; 8]);
+
+/// The first index from `i` on where `s` holds a byte other than `b`, or `s.len()`.
+pub(crate) fn skip_bytes(s: &[u8], mut i: usize, b: u8) -> usize {
+    let b8 = u64::from_ne_bytes([b; 8]);
+    while word(s, i) == Some(b8) {
+        i += 8;
+    }
+    while s.get(i) == Some(&b) {
+        i += 1;
+    }
+    i
+}
+
+/// The first index from `i` on where `s` holds a zero byte, or `s.len()`.
+pub(crate) fn run_end(s: &[u8], mut i: usize) -> usize {
+    const ONES: u64 = u64::from_ne_bytes([1; 8]);
+    const HIGH: u64 = u64::from_ne_bytes([0x80; 8]);
+    // No byte of v is zero iff (v - ONES) & !v & HIGH is zero.
+    while let Some(v) = word(s, i) {
+        if v.wrapping_sub(ONES) & !v & HIGH != 0 {
+            break;
+        }
+        i += 8;
+    }
+    while s.get(i).is_some_and(|&b| b != 0) {
+        i += 1;
+    }
+    i
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -535,6 +575,17 @@ mod tests {
     }
 
     proptest::proptest! {
+        #[test]
+        fn byte_runs_are_found_a_word_at_a_time(
+            s in proptest::collection::vec(proptest::sample::select(vec![0u8, 15, 15, 15, 15, 15, 3, 0x80, 0xff]), 0..40),
+            i in 0usize..45,
+        ) {
+            let plain = |f: &dyn Fn(u8) -> bool| (i..s.len()).find(|&k| f(s[k])).unwrap_or(s.len().max(i));
+            proptest::prop_assert_eq!(skip_bytes(&s, i, 15), plain(&|b| b != 15));
+            proptest::prop_assert_eq!(skip_bytes(&s, i, 0), plain(&|b| b != 0));
+            proptest::prop_assert_eq!(run_end(&s, i), plain(&|b| b == 0));
+        }
+
         #[test]
         fn raster_matches_one_net_per_quarter(
             shapes in proptest::collection::vec(

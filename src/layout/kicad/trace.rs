@@ -4,7 +4,9 @@
 //! rings. Outer rings turn counter-clockwise, holes clockwise, and each ring belongs to the
 //! connected component of the piece on its left.
 
-use super::octilinear::{Cells, Component, Groups, E, FULL, N, NONE, S, W};
+use super::octilinear::{
+    skip_bytes, word, Cells, Component, Groups, E, FULL, FULL8, N, NONE, S, W,
+};
 
 impl Cells {
     /// The boundary rings, per component: `(group, outer ring, holes)`, rings open, with
@@ -52,20 +54,14 @@ impl Cells {
                 let m = here[iu];
                 let c = j as usize * self.w + iu;
                 if m == 0 {
-                    iu += 1;
+                    iu = skip_bytes(here, iu, 0);
                     continue;
                 }
                 // A stretch of whole cells with whole cells on all four sides (inside a pour, or
                 // the outline's lattice): no edge, and the run of the cell before it, joined
                 // once to the run below (the whole cells below are one run too).
-                let inside = |k: usize| {
-                    here[k] == FULL
-                        && below[k] == FULL
-                        && above[k] == FULL
-                        && here.get(k + 1) == Some(&FULL)
-                };
                 if m == FULL && iu > 0 && here[iu - 1] == FULL {
-                    let n = (iu..here.len()).take_while(|&k| inside(k)).count();
+                    let n = whole_stretch([below, here, above], iu);
                     if n > 0 {
                         let run = run_of[c - 1];
                         run_of[c..c + n].fill(run);
@@ -124,9 +120,14 @@ impl Cells {
         let mut out: Vec<Component> = Vec::new();
         let mut slot: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
         let mut holes: Vec<(u32, Vec<[i64; 2]>)> = Vec::new();
-        for s in 0..npts {
-            let first = next[s];
-            if first == NO_EDGE || first == TRACED {
+        let mut from = 0;
+        loop {
+            let s = skip_bytes(&next, from, NO_EDGE);
+            let Some(&first) = next.get(s) else {
+                break;
+            };
+            from = s + 1;
+            if first == TRACED {
                 continue;
             }
             let mut pts: Vec<([i64; 2], u8)> = Vec::new();
@@ -192,5 +193,50 @@ fn join_runs(comp: &mut Groups, last: &mut (u32, u32), pair: (u32, u32)) {
     if *last != pair {
         comp.union(pair.0, pair.1);
         *last = pair;
+    }
+}
+
+/// How many cells from `from` on in the middle row are whole, with whole cells below, above
+/// and to the right: eight at a time where all are.
+fn whole_stretch([below, here, above]: [&[u8]; 3], from: usize) -> usize {
+    let mut k = from;
+    while word(here, k) == Some(FULL8)
+        && word(here, k + 1) == Some(FULL8)
+        && word(below, k) == Some(FULL8)
+        && word(above, k) == Some(FULL8)
+    {
+        k += 8;
+    }
+    while here.get(k) == Some(&FULL)
+        && below.get(k) == Some(&FULL)
+        && above.get(k) == Some(&FULL)
+        && here.get(k + 1) == Some(&FULL)
+    {
+        k += 1;
+    }
+    k - from
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    proptest::proptest! {
+        #[test]
+        fn whole_stretch_counts_cell_by_cell(
+            rows in proptest::collection::vec(
+                proptest::collection::vec(proptest::sample::select(vec![FULL; 30].into_iter().chain([0, 3]).collect::<Vec<_>>()), 30),
+                3,
+            ),
+            n in 0usize..31,
+            from in 0usize..31,
+        ) {
+            let (below, here, above) = (&rows[0][..], &rows[1][..n], &rows[2][..]);
+            let inside = |k: usize| {
+                here[k] == FULL && below[k] == FULL && above[k] == FULL && here.get(k + 1) == Some(&FULL)
+            };
+            let want = (from..here.len()).take_while(|&k| inside(k)).count();
+            proptest::prop_assert_eq!(whole_stretch([below, here, above], from), want);
+        }
     }
 }
