@@ -479,17 +479,14 @@ impl PartialRows {
         let mut runs = Vec::new();
         for row in limit.chunks(w.max(1)).take(h) {
             start.push(runs.len());
-            let mut i = 0;
+            let mut i = octilinear::skip_bytes(row, 0, octilinear::FULL);
             while i < row.len() {
-                if row[i] == octilinear::FULL {
-                    i += 1;
-                    continue;
-                }
                 let a = i;
                 while i < row.len() && row[i] != octilinear::FULL {
                     i += 1;
                 }
                 runs.push((a, i));
+                i = octilinear::skip_bytes(row, i, octilinear::FULL);
             }
         }
         start.push(runs.len());

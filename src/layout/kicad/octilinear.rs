@@ -263,11 +263,23 @@ pub(crate) fn single_net_pieces(rings: &[Vec<[f64; 2]>], w: usize, h: usize) -> 
         mask[cells].iter_mut().for_each(|m| *m |= bit)
     });
     let mut root = vec![NONE; w * h];
-    for (m, r) in mask.iter_mut().zip(&mut root) {
-        *m = normalize(*m);
-        if *m != 0 {
-            *r = 0;
+    let n = w * h;
+    let mut c = 0;
+    while c < n {
+        // Eight empty or eight whole cells at a time: their quarters are their pieces.
+        match word(&mask, c) {
+            Some(0) => {}
+            Some(FULL8) => root[c..c + 8].fill(0),
+            _ => {
+                for k in c..(c + 8).min(n) {
+                    mask[k] = normalize(mask[k]);
+                    if mask[k] != 0 {
+                        root[k] = 0;
+                    }
+                }
+            }
         }
+        c += 8;
     }
     Cells { w, h, mask, root }
 }
@@ -350,16 +362,27 @@ impl Raster {
             mask: quarters,
             root: owner,
         };
-        for c in 0..w * h {
-            let (q, o) = (cells.mask[c], cells.root[c]);
-            if q == MIXED {
+        let n = w * h;
+        let mut c0 = 0;
+        while c0 < n {
+            // Eight empty cells, or eight whole cells of one net each, at a time: they are
+            // their pieces already (a cell's owner is set with its first quarter).
+            if matches!(word(&cells.mask, c0), Some(0 | FULL8)) {
+                c0 += 8;
                 continue;
             }
-            // One net's quarters (or none): the piece they make (its net's group found at the
-            // end, once groups are joined).
-            let m = if o == NONE { 0 } else { normalize(q) };
-            cells.mask[c] = m;
-            cells.root[c] = if m == 0 { NONE } else { o };
+            for c in c0..(c0 + 8).min(n) {
+                let (q, o) = (cells.mask[c], cells.root[c]);
+                if q == MIXED {
+                    continue;
+                }
+                // One net's quarters (or none): the piece they make (its net's group found at
+                // the end, once groups are joined).
+                let m = if o == NONE { 0 } else { normalize(q) };
+                cells.mask[c] = m;
+                cells.root[c] = if m == 0 { NONE } else { o };
+            }
+            c0 += 8;
         }
         // Cells holding quarters of more than one group: only these change as groups join
         // (joins only merge, so the groups' final partition is the same in any order).
@@ -378,8 +401,13 @@ impl Raster {
                 joined |= piece(m, groups, &mut cells).0;
             }
         }
+        // Neighbours mostly share a net: its group found once for a run of them.
+        let mut last = (NONE, NONE);
         for r in cells.root.iter_mut().filter(|r| **r != NONE) {
-            *r = groups.find(*r);
+            if *r != last.0 {
+                last = (*r, groups.find(*r));
+            }
+            *r = last.1;
         }
         cells
     }
@@ -584,6 +612,25 @@ mod tests {
             proptest::prop_assert_eq!(skip_bytes(&s, i, 15), plain(&|b| b != 15));
             proptest::prop_assert_eq!(skip_bytes(&s, i, 0), plain(&|b| b != 0));
             proptest::prop_assert_eq!(run_end(&s, i), plain(&|b| b == 0));
+        }
+
+        #[test]
+        fn single_net_pieces_are_a_raster_of_one_net(
+            rects in proptest::collection::vec((0.0..20.0f64, 0.0..6.0f64, 0.2..12.0f64, 0.2..5.0f64), 1..6)
+        ) {
+            // Even-odd fill of overlapping rectangles: whole runs, holes, partial cells.
+            let (w, h) = (21, 7);
+            let rings: Vec<Vec<[f64; 2]>> = rects
+                .iter()
+                .map(|&(x, y, a, b)| vec![[x, y], [x + a, y], [x + a, y + b], [x, y + b]])
+                .collect();
+            let got = single_net_pieces(&rings, w, h);
+            let mut g = Groups::new(1);
+            let mut r = Raster::new(w, h);
+            r.paint(&rings, 0, &mut g);
+            let want = r.pieces(&mut g);
+            proptest::prop_assert_eq!(got.mask, want.mask);
+            proptest::prop_assert_eq!(got.root, want.root);
         }
 
         #[test]

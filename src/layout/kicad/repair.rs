@@ -80,18 +80,27 @@ pub(crate) struct Repairs {
 impl Cells {
     /// Keeps only what lies inside `limit` (the outline's pieces).
     pub(crate) fn clip(&mut self, limit: &[u8]) -> usize {
-        let mut cut = 0;
-        for (c, m) in self.mask.iter_mut().enumerate() {
-            let l = limit.get(c).copied().unwrap_or(0);
-            let x = *m & l;
-            let x = if is_piece(x) { x } else { 0 };
-            if x != *m {
-                cut += 1;
-                *m = x;
-                if x == 0 {
-                    self.root[c] = NONE;
+        let (mut cut, n) = (0, self.mask.len());
+        let mut c0 = 0;
+        while c0 < n {
+            // Eight empty cells, or eight inside the outline, at a time: nothing to cut.
+            if word(&self.mask, c0) == Some(0) || word(limit, c0) == Some(FULL8) {
+                c0 += 8;
+                continue;
+            }
+            for c in c0..(c0 + 8).min(n) {
+                let m = self.mask[c];
+                let x = m & limit.get(c).copied().unwrap_or(0);
+                let x = if is_piece(x) { x } else { 0 };
+                if x != m {
+                    cut += 1;
+                    self.mask[c] = x;
+                    if x == 0 {
+                        self.root[c] = NONE;
+                    }
                 }
             }
+            c0 += 8;
         }
         cut
     }
@@ -508,6 +517,28 @@ mod tests {
                 let unqueued: Vec<usize> = (0..npts).filter(|&p| !queued[p]).collect();
                 let row = y * (cells.w + 1);
                 proptest::prop_assert_eq!(unqueued, (row + hi + 1 - want..=row + hi).collect::<Vec<_>>());
+            }
+        }
+
+        #[test]
+        fn clip_keeps_the_pieces_inside_the_limit((cells, limit, _) in lattice(), outline in proptest::collection::vec(0u8..16, 0..400)) {
+            // Any limit, not only one covering the pieces.
+            let limit: Vec<u8> = (0..cells.mask.len())
+                .map(|c| limit.as_ref().map_or(FULL, |l| l[c] & outline.get(c).copied().unwrap_or(FULL)))
+                .collect();
+            let mut got = cells.clone();
+            let cut = got.clip(&limit);
+            let want: Vec<u8> = cells
+                .mask
+                .iter()
+                .zip(&limit)
+                .map(|(&m, &l)| if is_piece(m & l) { m & l } else { 0 })
+                .collect();
+            proptest::prop_assert_eq!(&got.mask, &want);
+            proptest::prop_assert_eq!(cut, cells.mask.iter().zip(&want).filter(|(a, b)| a != b).count());
+            for c in 0..want.len() {
+                let r = if want[c] == 0 { NONE } else { cells.root[c] };
+                proptest::prop_assert_eq!(got.root[c], r);
             }
         }
 
