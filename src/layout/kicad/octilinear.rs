@@ -195,8 +195,8 @@ fn covered_quarters(
     if j0 > j1 {
         return reach;
     }
-    let nrows = 3 * (j1 - j0 + 1);
-    let mut xs: Vec<Vec<f64>> = vec![Vec::new(); nrows];
+    // Every sample row's crossings, as (sample row, x): one buffer, not one per row.
+    let mut xs: Vec<(usize, f64)> = Vec::new();
     for r in rings {
         let n = r.len();
         for k in 0..n {
@@ -212,23 +212,24 @@ fn covered_quarters(
                     let ys = j as f64 + row.0;
                     if lo[1] <= ys && ys < hi[1] {
                         let x = lo[0] + (ys - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1]);
-                        xs[3 * (j - j0) + t].push(x);
+                        xs.push((3 * (j - j0) + t, x));
                     }
                 }
             }
         }
     }
     let wf = w as f64;
-    for (k, row) in xs.iter_mut().enumerate() {
+    xs.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    for row in xs.chunk_by(|a, b| a.0 == b.0) {
         if row.len() < 2 {
             continue;
         }
-        row.sort_by(f64::total_cmp);
+        let k = row[0].0;
         let j = j0 + k / 3;
         let samples = &ROWS[k % 3].1;
         let distinct = if k % 3 == 1 { 2 } else { 1 };
         for pair in row.chunks_exact(2) {
-            let (xa, xb) = (pair[0], pair[1]);
+            let (xa, xb) = (pair[0].1, pair[1].1);
             for &(dx, bit) in &samples[..distinct] {
                 // Cells i with xa < i + dx < xb.
                 let i0 = (xa - dx).floor() + 1.0;
