@@ -536,10 +536,12 @@ mod tests {
                 .collect();
             proptest::prop_assert_eq!(&got.mask, &want);
             proptest::prop_assert_eq!(cut, cells.mask.iter().zip(&want).filter(|(a, b)| a != b).count());
-            for c in 0..want.len() {
-                let r = if want[c] == 0 { NONE } else { cells.root[c] };
-                proptest::prop_assert_eq!(got.root[c], r);
-            }
+            let roots: Vec<u32> = want
+                .iter()
+                .zip(&cells.root)
+                .map(|(&m, &r)| if m == 0 { NONE } else { r })
+                .collect();
+            proptest::prop_assert_eq!(&got.root, &roots);
         }
 
         #[test]
