@@ -127,7 +127,7 @@ enum Command {
     },
     /// Convert a KiCad board's copper layers to GeoJSON layouts (the board outline as domain).
     Import {
-        /// The KiCad board (.kicad_pcb, KiCad 4 to 8).
+        /// The KiCad board (.kicad_pcb, KiCad 4 to 10).
         #[arg(value_name = "BOARD")]
         input: PathBuf,
         /// Output GeoJSON file (default: the board with .geojson). With several layers, each

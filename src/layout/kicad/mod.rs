@@ -1,4 +1,4 @@
-//! KiCad boards (SPEC, "KiCad boards (import)"): a `.kicad_pcb` file (KiCad 4 to 8) and copper
+//! KiCad boards (SPEC, "KiCad boards (import)"): a `.kicad_pcb` file (KiCad 4 to 10) and copper
 //! layers become validated layouts, the board outline their mesh domain.
 //!
 //! The parts: [`sexpr`] reads the S-expression; [`board`] is the file model (copper items as
