@@ -25,6 +25,16 @@ pub(crate) fn reset<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
     }
 }
 
+/// `n` copies of `value` in a fresh buffer, as [`reset`] writes them: the large lattices of
+/// the KiCad import, whose passes read their cells before writing them (a zeroed allocation
+/// not yet touched would fault twice a page, once to read the shared zero page, again to copy
+/// it on the first write).
+pub(crate) fn filled<T: Copy + Send + Sync>(n: usize, value: T) -> Vec<T> {
+    let mut v = Vec::new();
+    reset(&mut v, n, value);
+    v
+}
+
 /// `v` as `n` elements of unspecified value, for a pass that writes every element before it
 /// reads any: if `v`'s allocation is too small, a fresh one of `n` copies of `zero` (a value
 /// of all-zero bytes, so that they are the allocator's zeroed pages, not touched yet: the

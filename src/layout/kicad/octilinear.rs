@@ -17,6 +17,8 @@
 //! boundary is traced into rings; all of it is exact integer work. This module paints and
 //! makes pieces; `repair.rs` cleans the lattice points and `trace.rs` traces the rings.
 
+use crate::slices::filled;
+
 /// Quarter bits of a cell's mask.
 pub(crate) const S: u8 = 1;
 pub(crate) const E: u8 = 2;
@@ -259,11 +261,11 @@ pub(crate) fn reaches_outside(rings: &[Vec<[f64; 2]>], w: usize, h: usize, limit
 /// lattice: what painting them on an empty [`Raster`] and [`Raster::pieces`] give, without
 /// the raster's four owners per cell.
 pub(crate) fn single_net_pieces(rings: &[Vec<[f64; 2]>], w: usize, h: usize) -> Cells {
-    let mut mask = vec![0u8; w * h];
+    let mut mask = filled(w * h, 0u8);
     covered_quarters(rings, w, h, |cells, bit| {
         mask[cells].iter_mut().for_each(|m| *m |= bit)
     });
-    let mut root = vec![NONE; w * h];
+    let mut root = filled(w * h, NONE);
     let n = w * h;
     let mut c = 0;
     while c < n {
@@ -290,8 +292,8 @@ impl Raster {
         Raster {
             w,
             h,
-            owner: vec![NONE; w * h],
-            quarters: vec![0; w * h],
+            owner: filled(w * h, NONE),
+            quarters: filled(w * h, 0),
             mixed: Vec::new(),
         }
     }

@@ -7,6 +7,7 @@
 use super::octilinear::{
     is_piece, run_end, skip_bytes, word, Cells, Groups, E, FULL, FULL8, N, NONE, S, W,
 };
+use crate::slices::filled;
 
 /// The eight sectors around a lattice point, counter-clockwise from east: (cell dx, cell dy,
 /// quarter). Consecutive sectors share a ray from the point.
@@ -127,7 +128,7 @@ impl Cells {
         // (each row of pieces starts with a mark), in runs along the rows (tens of millions
         // of points on a large board, a few runs a row); points queued again are few, as
         // (x, y).
-        let mut queued = vec![false; npts];
+        let mut queued = filled(npts, false);
         let mut first = if FAST {
             self.first_queue(&mut queued)
         } else {

@@ -7,6 +7,7 @@
 use super::octilinear::{
     skip_bytes, word, Cells, Component, Groups, E, FULL, FULL8, N, NONE, S, W,
 };
+use crate::slices::filled;
 
 impl Cells {
     /// The boundary rings, per component: `(group, outer ring, holes)`, rings open, with
@@ -31,7 +32,7 @@ impl Cells {
         // from its start and direction: nothing more per point.)
         const NO_EDGE: u8 = u8::MAX;
         const TRACED: u8 = u8::MAX - 1;
-        let mut next = vec![NO_EDGE; npts];
+        let mut next = filled(npts, NO_EDGE);
         // Connected components, over runs of cells joined across their E and W sides (one
         // union per run and run below it, not per cell): they tell which holes a ring has.
         let mut comp = Groups::new(0);
