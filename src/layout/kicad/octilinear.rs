@@ -316,6 +316,14 @@ impl Raster {
         } = self;
         let reach = covered_quarters(rings, *w, *h, |cells, bit| {
             quarters += cells.len();
+            // Most runs (tracks, pours) meet no other net: painted in bulk.
+            let (os, run) = (&mut owner[cells.clone()], &mut qs[cells.clone()]);
+            // (Both tests without an early exit, so that they run on vector lanes.)
+            if !run.contains(&MIXED) && os.iter().fold(true, |a, &o| a & (o == NONE || o == id)) {
+                os.fill(id);
+                run.iter_mut().for_each(|q| *q |= bit);
+                return;
+            }
             for cell in cells {
                 let (o, q) = (owner[cell], qs[cell]);
                 if q == MIXED {
