@@ -12,7 +12,10 @@ use crate::error::Error;
 use crate::io::Format;
 use crate::key::Key;
 use crate::layout::geom::Layout;
-use crate::layout::{parse_geojson, parse_layout, validate_layout, InputError, InputErrorKind};
+use crate::layout::{
+    import_kicad, parse_geojson, parse_layout, validate_layout, InputError, InputErrorKind,
+    KicadImport, KicadOptions,
+};
 use crate::mesh::{Mesh, MeshScratch};
 use crate::tree::{Balance, LinearTree};
 
@@ -306,13 +309,13 @@ impl Mesher {
         self.read_parsed(path, parse_layout)
     }
 
-    /// Reads a layout file with `parse` ([`parse_layout`] or [`parse_geojson`]), errors naming
-    /// the file.
-    fn read_parsed(
+    /// Reads a board file with `parse` ([`parse_layout`], [`parse_geojson`] or the KiCad
+    /// import), errors naming the file.
+    fn read_parsed<T: Send>(
         &mut self,
         path: &Path,
-        parse: fn(&str) -> Result<Layout, InputError>,
-    ) -> Result<Layout, MesherError> {
+        parse: impl FnOnce(&str) -> Result<T, InputError> + Send,
+    ) -> Result<T, MesherError> {
         let mut bytes = std::mem::take(&mut self.scratch.text).into_bytes();
         bytes.clear();
         let read = std::fs::File::open(path).and_then(|mut f| f.read_to_end(&mut bytes));
@@ -352,6 +355,46 @@ impl Mesher {
             e => e,
         })?;
         Ok((layout, mesh))
+    }
+
+    /// Imports a KiCad board file's copper layers as the command line does
+    /// ([`import_kicad`]: each layer a validated layout with the board outline as its mesh
+    /// domain; errors name the file) and meshes each ([`Mesher::mesh_checked`]). The meshes
+    /// are in the order of [`KicadImport::layers`], that is of `opts.layers`.
+    ///
+    /// ```
+    /// let mut mesher = mortonmesh::Mesher::default();
+    /// let opts = mortonmesh::KicadOptions {
+    ///     layers: vec!["F.Cu".into(), "B.Cu".into()],
+    ///     ..Default::default()
+    /// };
+    /// let path = std::path::Path::new("tests/data/kicad/v10_voltage_divider.kicad_pcb");
+    /// let (import, meshes) = mesher.mesh_kicad_file(path, &opts)?;
+    /// for ((name, layout), mesh) in import.layers.iter().zip(&meshes) {
+    ///     assert!(layout.domain().is_some(), "{name}: the board outline is the domain");
+    ///     mesh.validate(layout)?;
+    /// }
+    /// println!("{}", import.report); // the summary the command line prints
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn mesh_kicad_file(
+        &mut self,
+        path: &Path,
+        opts: &KicadOptions,
+    ) -> Result<(KicadImport, Vec<Mesh>), MesherError> {
+        let import = self.read_parsed(path, |text| import_kicad(text, opts))?;
+        let meshes = (import.layers.iter())
+            .map(|(_, layout)| {
+                self.mesh_checked(layout).map_err(|e| match e {
+                    MesherError::TooLarge { perimeter, .. } => MesherError::TooLarge {
+                        perimeter,
+                        file: Some(path.to_path_buf()),
+                    },
+                    e => e,
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok((import, meshes))
     }
 
     /// The layout's quadtree, balanced with this mesher's balance if `balanced`, on this

@@ -191,8 +191,10 @@ fn every_error_path_from_c() {
     let skew = r#"{"type":"FeatureCollection","size":16,"features":[{"type":"Feature","properties":{"name":"skew","material":1},"geometry":{"type":"MultiPolygon","coordinates":[[[[0,0],[3,1],[0,4],[0,0]]]]}}]}"#;
     std::fs::write(dir.join("bad_size.geojson"), bad_size).unwrap();
     std::fs::write(dir.join("skew.geojson"), skew).unwrap();
+    let kicad = Path::new(ROOT).join("tests/data/kicad/v10_voltage_divider.kicad_pcb");
     let out = Command::new(&exe)
         .arg(&dir)
+        .arg(&kicad)
         .current_dir(&dir)
         .output()
         .expect("run errors");
@@ -238,5 +240,41 @@ fn every_error_path_from_c() {
         line("TEXT", "skew.geojson"),
         "mm_mesh_polygons vs mm_mesh_geojson"
     );
+
+    // KiCad: the unknown layer's message is the command line's (without the file), and the
+    // meshes are the Rust API's.
+    let cli = Command::new(env!("CARGO_BIN_EXE_mortonmesh"))
+        .args(["mesh", "--layer", "In7.Cu", "-o"])
+        .arg(dir.join("never.msh"))
+        .arg(&kicad)
+        .output()
+        .expect("run the CLI");
+    assert_eq!(cli.status.code(), Some(2));
+    let cli_line = String::from_utf8_lossy(&cli.stderr).trim_end().to_string();
+    assert_eq!(
+        line("KICAD", "In7.Cu"),
+        cli_line,
+        "mm_mesh_kicad_file vs the CLI"
+    );
+    let mut mesher = mortonmesh::Mesher::default();
+    for layer in ["F.Cu", "B.Cu"] {
+        for nets in [vec![], vec!["GND".to_string()]] {
+            let opts = mortonmesh::KicadOptions {
+                layers: vec![layer.into()],
+                grid_nm: 50_000,
+                nets: nets.clone(),
+            };
+            let (_, meshes) = mesher.mesh_kicad_file(&kicad, &opts).unwrap();
+            let m = &meshes[0];
+            let want = format!(
+                "{} {} {}",
+                m.vertices.len(),
+                m.triangle_count(),
+                m.boundary_tags.len()
+            );
+            let which = if nets.is_empty() { "all" } else { "GND" };
+            assert_eq!(line("KICAD", &format!("{layer} {which}")), want);
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -15,8 +15,8 @@ use std::path::Path;
 
 use crate::layout::{InputErrorKind, LayoutBuilder, Rings};
 use crate::{
-    output_format, write_mesh_file, Balance, Error, Layout, Mesh, Mesher, MesherError,
-    MesherOptions, Threads,
+    output_format, write_mesh_file, Balance, Error, KicadOptions, Layout, Mesh, Mesher,
+    MesherError, MesherOptions, Threads,
 };
 
 /// Success.
@@ -102,8 +102,8 @@ pub struct mm_layout {
     pub domain: *const mm_rings,
 }
 
-/// A mesh and the layout it was made from. Opaque; made by `mm_mesh_geojson`, `mm_mesh_file`
-/// or `mm_mesh_polygons`, freed by `mm_mesh_free`.
+/// A mesh and the layout it was made from. Opaque; made by `mm_mesh_geojson`, `mm_mesh_file`,
+/// `mm_mesh_kicad_file` or `mm_mesh_polygons`, freed by `mm_mesh_free`.
 pub struct mm_mesh {
     layout: Layout,
     mesh: Mesh,
@@ -409,6 +409,82 @@ pub unsafe extern "C" fn mm_mesh_file(
         // SAFETY: by the contract.
         let mut mesher = unsafe { mesher(opts) }?;
         mesher.mesh_file(path).map_err(from_mesher)
+    };
+    // SAFETY: `out` and `err` by this function's contract.
+    unsafe { make_mesh(out, err, err_len, make) }
+}
+
+/// A NUL-terminated UTF-8 string from C; `what` names it in messages.
+///
+/// # Safety
+/// `s` is NULL or NUL-terminated.
+unsafe fn c_str<'a>(s: *const c_char, what: &str) -> Result<&'a str, Failure> {
+    if s.is_null() {
+        return Err(usage(format!("{what} is NULL")));
+    }
+    // SAFETY: non-NULL and NUL-terminated, by the contract.
+    unsafe { CStr::from_ptr(s) }
+        .to_str()
+        .map_err(|e| usage(format!("{what} is not valid UTF-8: {e}")))
+}
+
+/// Imports one copper layer of a KiCad board file (`.kicad_pcb`, KiCad 4 to 10) and meshes it
+/// on the board outline, as `mortonmesh mesh BOARD --layer LAYER` does: `layer` as `"F.Cu"`,
+/// `grid_nm` the grid pitch in nanometres (one layout unit; 0 = 25 000, i.e. 25 µm), `nets`
+/// NULL (all copper) or a NULL-terminated array of net names to keep (`*` matches any
+/// characters). The mesh's border edges (tag 0) are the board's edge. Errors as
+/// `mm_mesh_file`, with the command line's messages (an unknown layer names the board's
+/// copper layers); the import summary is not reported here.
+///
+/// # Safety
+/// `path` and `layer` are NULL or NUL-terminated; `nets` is NULL or a NULL-terminated array
+/// of NUL-terminated strings; otherwise as `mm_mesh_geojson`.
+#[no_mangle]
+pub unsafe extern "C" fn mm_mesh_kicad_file(
+    path: *const c_char,
+    layer: *const c_char,
+    grid_nm: u64,
+    nets: *const *const c_char,
+    opts: *const mm_options,
+    out: *mut *mut mm_mesh,
+    err: *mut c_char,
+    err_len: usize,
+) -> c_int {
+    let make = || {
+        // SAFETY: by the contract.
+        let path = unsafe { c_path(path, "path") }?;
+        // SAFETY: by the contract.
+        let layer = unsafe { c_str(layer, "layer") }?;
+        let mut keep = Vec::new();
+        if !nets.is_null() {
+            for i in 0.. {
+                // SAFETY: a NULL-terminated array, by the contract: entries up to the NULL
+                // are readable.
+                let p = unsafe { *nets.add(i) };
+                if p.is_null() {
+                    break;
+                }
+                // SAFETY: NUL-terminated, by the contract.
+                keep.push(unsafe { c_str(p, "a net name") }?.to_owned());
+            }
+        }
+        let defaults = KicadOptions::default();
+        let opts_k = KicadOptions {
+            layers: vec![layer.to_owned()],
+            grid_nm: if grid_nm == 0 {
+                defaults.grid_nm
+            } else {
+                grid_nm
+            },
+            nets: keep,
+        };
+        // SAFETY: by the contract.
+        let mut mesher = unsafe { mesher(opts) }?;
+        let (mut import, meshes) = mesher.mesh_kicad_file(path, &opts_k).map_err(from_mesher)?;
+        match (import.layers.pop(), meshes.into_iter().next()) {
+            (Some((_, layout)), Some(mesh)) => Ok((layout, mesh)),
+            _ => Err((MM_ERR_INTERNAL, "the import made no layer".into())),
+        }
     };
     // SAFETY: `out` and `err` by this function's contract.
     unsafe { make_mesh(out, err, err_len, make) }

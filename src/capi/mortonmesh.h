@@ -73,8 +73,8 @@
 #define MM_BALANCE_CORNER 1
 
 /**
- * A mesh and the layout it was made from. Opaque; made by `mm_mesh_geojson`, `mm_mesh_file`
- * or `mm_mesh_polygons`, freed by `mm_mesh_free`.
+ * A mesh and the layout it was made from. Opaque; made by `mm_mesh_geojson`, `mm_mesh_file`,
+ * `mm_mesh_kicad_file` or `mm_mesh_polygons`, freed by `mm_mesh_free`.
  */
 typedef struct mm_mesh mm_mesh;
 
@@ -209,6 +209,28 @@ int mm_mesh_file(const char *path,
                  struct mm_mesh **out,
                  char *err,
                  size_t err_len);
+
+/**
+ * Imports one copper layer of a KiCad board file (`.kicad_pcb`, KiCad 4 to 10) and meshes it
+ * on the board outline, as `mortonmesh mesh BOARD --layer LAYER` does: `layer` as `"F.Cu"`,
+ * `grid_nm` the grid pitch in nanometres (one layout unit; 0 = 25 000, i.e. 25 µm), `nets`
+ * NULL (all copper) or a NULL-terminated array of net names to keep (`*` matches any
+ * characters). The mesh's border edges (tag 0) are the board's edge. Errors as
+ * `mm_mesh_file`, with the command line's messages (an unknown layer names the board's
+ * copper layers); the import summary is not reported here.
+ *
+ * # Safety
+ * `path` and `layer` are NULL or NUL-terminated; `nets` is NULL or a NULL-terminated array
+ * of NUL-terminated strings; otherwise as `mm_mesh_geojson`.
+ */
+int mm_mesh_kicad_file(const char *path,
+                       const char *layer,
+                       uint64_t grid_nm,
+                       const char *const *nets,
+                       const struct mm_options *opts,
+                       struct mm_mesh **out,
+                       char *err,
+                       size_t err_len);
 
 /**
  * Validates and meshes a layout given as arrays (no JSON). The rules, error codes and

@@ -16,9 +16,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
 use crate::{
-    board, output_format, physical_names, write_geojson, write_mesh_file, Balance, Error,
-    InputErrorKind, Layout, LayoutBuilder, Mesh, Mesher, MesherError, MesherOptions, Rings,
-    Threads,
+    board, output_format, parse_grid, physical_names, write_geojson, write_mesh_file, Balance,
+    Error, InputErrorKind, KicadOptions, Layout, LayoutBuilder, Mesh, Mesher, MesherError,
+    MesherOptions, Rings, Threads,
 };
 
 pyo3::create_exception!(
@@ -297,6 +297,38 @@ fn mesh_geojson(
     hand_over(py, py.detach(|| m.mesh_geojson(&text)))
 }
 
+/// Imports a KiCad board's copper layers (the board outline as each one's mesh domain) and
+/// meshes each: `([(layer, Mesh)], summary)`, the summary the command line prints.
+#[pyfunction]
+#[pyo3(signature = (path, layers, grid, nets, balance, threads))]
+fn _mesh_kicad(
+    py: Python<'_>,
+    path: PathBuf,
+    layers: Vec<String>,
+    grid: &str,
+    nets: Vec<String>,
+    balance: &str,
+    threads: Option<usize>,
+) -> PyResult<(Vec<(String, PyMesh)>, String)> {
+    let mut m = mesher(py, balance, threads)?;
+    let grid_nm =
+        parse_grid(grid).map_err(|e| input_error(py, format!("{:?}", e.kind()), e.to_string()))?;
+    let opts = KicadOptions {
+        layers,
+        grid_nm,
+        nets,
+    };
+    let (import, meshes) = py
+        .detach(|| m.mesh_kicad_file(&path, &opts))
+        .map_err(|e| to_py(py, e))?;
+    let summary = import.report.to_string();
+    let layers = (import.layers.into_iter())
+        .zip(meshes)
+        .map(|((name, layout), mesh)| (name, PyMesh { layout, mesh }))
+        .collect();
+    Ok((layers, summary))
+}
+
 /// A feature for `_mesh_polygons`: name, material (None: its index), rings as (n, 2) int64.
 type PyFeature<'py> = (String, Option<u32>, Vec<Vec<PyReadonlyArray2<'py, i64>>>);
 
@@ -395,6 +427,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh, m)?)?;
     m.add_function(wrap_pyfunction!(mesh_geojson, m)?)?;
     m.add_function(wrap_pyfunction!(_mesh_polygons, m)?)?;
+    m.add_function(wrap_pyfunction!(_mesh_kicad, m)?)?;
     m.add_function(wrap_pyfunction!(tree, m)?)?;
     m.add_function(wrap_pyfunction!(gen_board, m)?)?;
     m.add("InputError", py.get_type::<InputError>())?;

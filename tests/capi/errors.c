@@ -1,7 +1,9 @@
 /* Every error path of the C ABI: codes, messages, and no crash. Run by tests/capi.rs with a
- * directory holding bad_size.geojson and skew.geojson; prints the messages it got as
- * "FILE name: msg", "TEXT name: msg" and "POLY name: msg" lines for the Rust side to compare
- * with the command line's, and "ok N checks" at the end (exit 1 on the first failed check). */
+ * directory holding bad_size.geojson and skew.geojson, and a KiCad board; prints the messages
+ * it got as "FILE name: msg", "TEXT name: msg", "POLY name: msg" and "KICAD layer: msg" lines,
+ * and the KiCad board's meshes' sizes as "KICAD layer nets: V T B", for the Rust side to
+ * compare with the command line's and the Rust API's, and "ok N checks" at the end (exit 1 on
+ * the first failed check). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,8 +49,9 @@ static void file_and_text(const char *dir, const char *name) {
 }
 
 int main(int argc, char **argv) {
-    if (argc < 2) return 2;
+    if (argc < 3) return 2;
     const char *dir = argv[1];
+    const char *kicad = argv[2];
     mm_mesh *m = NULL;
     const char *good = "{\"type\":\"FeatureCollection\",\"size\":16,\"features\":[{\"type\":\"Feature\","
                        "\"properties\":{\"name\":\"pad\"},\"geometry\":{\"type\":\"Polygon\","
@@ -140,6 +143,35 @@ int main(int argc, char **argv) {
     CHECK(mm_mesh_regions(m)[found[0]] == 1);
     CHECK(mm_mesh_validate(m, err, sizeof err) == MM_OK);
     mm_mesh_free(m);
+
+    /* KiCad boards: bad arguments, an unknown layer, not a board; then two layers, one net. */
+    CHECK(mm_mesh_kicad_file(NULL, "F.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(strcmp(err, "path is NULL") == 0);
+    CHECK(mm_mesh_kicad_file(kicad, NULL, 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(strcmp(err, "layer is NULL") == 0);
+    CHECK(mm_mesh_kicad_file(kicad, "F.Cu\xff", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
+    const char *bad_nets[] = {"GND", "V\xff", NULL};
+    CHECK(mm_mesh_kicad_file(kicad, "F.Cu", 0, bad_nets, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(mm_mesh_kicad_file(kicad, "F.Cu", 0, NULL, &bad, &m, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(mm_mesh_kicad_file("/nonexistent/b.kicad_pcb", "F.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_IO);
+    m = (mm_mesh *)1;
+    CHECK(mm_mesh_kicad_file(kicad, "In7.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_INPUT && m == NULL);
+    printf("KICAD In7.Cu: %s\n", err);
+    char skew_path[4096];
+    snprintf(skew_path, sizeof skew_path, "%s/skew.geojson", dir);
+    CHECK(mm_mesh_kicad_file(skew_path, "F.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_INPUT);
+    CHECK(strstr(err, "KiCad") != NULL);
+    const char *layers[] = {"F.Cu", "B.Cu"};
+    const char *gnd[] = {"GND", NULL};
+    for (int l = 0; l < 2; l++) {
+        for (int n = 0; n < 2; n++) {
+            CHECK(mm_mesh_kicad_file(kicad, layers[l], 50000, n ? gnd : NULL, NULL, &m, err, sizeof err) == MM_OK);
+            CHECK(mm_mesh_validate(m, err, sizeof err) == MM_OK);
+            printf("KICAD %s %s: %zu %zu %zu\n", layers[l], n ? "GND" : "all", mm_mesh_vertex_count(m),
+                   mm_mesh_triangle_count(m), mm_mesh_boundary_edge_count(m));
+            mm_mesh_free(m);
+        }
+    }
 
     printf("ok %d checks\n", checks);
     return 0;

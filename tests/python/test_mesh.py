@@ -11,6 +11,8 @@ import pytest
 
 import mortonmesh as mm
 
+from conftest import ROOT
+
 
 def canonical_triangles(tri, reg):
     """Triangles rotated to start at their smallest vertex (orientation kept), sorted."""
@@ -258,3 +260,52 @@ def test_the_gil_is_released_while_meshing():
     finally:
         sys.setswitchinterval(old)
     assert min(deltas) > 0, deltas
+
+
+KICAD = ROOT / "tests" / "data" / "kicad" / "v10_voltage_divider.kicad_pcb"
+
+
+def test_mesh_kicad_equals_the_cli(cli, tmp):
+    """A KiCad board's two layers, each meshed on the outline, as the command line writes them."""
+    meshes, summary = mm.mesh_kicad(KICAD, layers=["F.Cu", "B.Cu"], grid="50um")
+    assert list(meshes) == ["F.Cu", "B.Cu"]
+    out = tmp / "board.msh"
+    done = subprocess.run(
+        [str(cli), "mesh", str(KICAD), "--layer", "F.Cu", "--layer", "B.Cu", "--grid", "50um", "-o", str(out)],
+        check=True, capture_output=True, text=True,
+    )
+    assert summary.strip() and summary.strip() in done.stderr
+    for layer, m in meshes.items():
+        m.validate()
+        r = meshio.read(tmp / f"board-{layer}.msh")
+        assert np.array_equal(r.points[:, :2].astype(np.int64), m.vertices.astype(np.int64)), layer
+        tri = np.concatenate([c.data for c in r.cells if c.type == "triangle"])
+        reg = r.cell_data_dict["gmsh:physical"]["triangle"].astype(np.int64) - 1
+        assert np.array_equal(canonical_triangles(tri, reg), canonical_triangles(m.triangles, m.regions))
+        # The board's edge is tagged: a boundary condition can be put on it.
+        assert (m.boundary_tags == mm.BORDER_TAG).sum() > 0
+    # One net only, and a layer given as a string.
+    only, summary = mm.mesh_kicad(KICAD, layers="F.Cu", grid="50um", nets=["GND"])
+    assert list(only) == ["F.Cu"] and "left out by --net" in summary
+    assert len(only["F.Cu"].feature_names) < len(meshes["F.Cu"].feature_names)
+
+
+@pytest.mark.parametrize(
+    "kwargs, kind",
+    [
+        (dict(layers=["In7.Cu"]), "UnknownLayer"),
+        (dict(grid="25 furlongs"), "BadGrid"),
+    ],
+)
+def test_mesh_kicad_errors(kwargs, kind):
+    with pytest.raises(mm.InputError) as e:
+        mm.mesh_kicad(KICAD, **kwargs)
+    assert e.value.kind == kind, str(e.value)
+
+
+def test_mesh_kicad_not_a_board(sample):
+    with pytest.raises(mm.InputError) as e:
+        mm.mesh_kicad(sample)
+    assert e.value.kind == "NotKicad", str(e.value)
+    with pytest.raises(OSError):
+        mm.mesh_kicad(ROOT / "no-such-board.kicad_pcb")

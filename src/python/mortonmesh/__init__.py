@@ -7,6 +7,7 @@ fine near copper, coarse far from it (de Berg et al., Computational Geometry, ch
 
     import mortonmesh as mm
     m = mm.mesh("board.geojson")                 # or mesh_geojson(text), mesh_polygons(...)
+    meshes, summary = mm.mesh_kicad("board.kicad_pcb", layers=["F.Cu", "B.Cu"])
     m.vertices, m.triangles, m.regions           # read-only numpy views, no copies
     m.boundary_edges[m.boundary_tags == mm.BORDER_TAG]   # the board's border
     m.locate([[10.5, 3.25]])                     # -> array([triangle index]) , -1 outside
@@ -44,6 +45,7 @@ __all__ = [
     "gen_board",
     "mesh",
     "mesh_geojson",
+    "mesh_kicad",
     "mesh_polygons",
     "tree",
 ]
@@ -73,6 +75,34 @@ def mesh_geojson(
     if isinstance(text, Mapping):
         text = json.dumps(text)
     return _native.mesh_geojson(text, balance, threads)
+
+
+def mesh_kicad(
+    path: Union[str, "os.PathLike[str]"],
+    layers: Sequence[str] = ("F.Cu",),
+    grid: str = "25um",
+    nets: Sequence[str] = (),
+    balance: str = "edge",
+    threads: Optional[int] = None,
+) -> tuple[dict[str, Mesh], str]:
+    """Imports a KiCad board (``.kicad_pcb``, KiCad 4 to 10) and meshes its copper layers.
+
+    Each layer becomes a layout on the ``grid`` (``"25um"``, ``"0.025mm"``, ``"1mil"``: one
+    unit) with the board outline (Edge.Cuts) as its mesh domain, so the mesh covers exactly the
+    board and its border edges (tag :data:`BORDER_TAG`) are the board's edge. ``nets`` keeps
+    only those nets' copper (``*`` matches any characters). Returns the meshes by layer, in
+    the order asked for, and the import summary the command line prints (nets merged, shapes
+    approximated, copper left out). Raises :class:`InputError` for a bad board (``kind`` e.g.
+    ``"UnknownLayer"``, ``"NoOutline"``, ``"BadGrid"``) and OSError if it cannot be read.
+    """
+    if isinstance(layers, str):
+        layers = [layers]
+    if isinstance(nets, str):
+        nets = [nets]
+    pairs, summary = _native._mesh_kicad(
+        os.fspath(path), list(layers), grid, list(nets), balance, threads
+    )
+    return dict(pairs), summary
 
 
 def _ring(r: Any) -> np.ndarray:

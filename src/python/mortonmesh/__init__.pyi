@@ -1,7 +1,7 @@
 """Type stubs for mortonmesh (see the docstrings of the package)."""
 
 import os
-from typing import Any, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -60,6 +60,14 @@ def mesh(
 def mesh_geojson(
     text: Union[str, bytes, Mapping[str, Any]], balance: str = "edge", threads: Optional[int] = None
 ) -> Mesh: ...
+def mesh_kicad(
+    path: Union[str, "os.PathLike[str]"],
+    layers: Sequence[str] = ("F.Cu",),
+    grid: str = "25um",
+    nets: Sequence[str] = (),
+    balance: str = "edge",
+    threads: Optional[int] = None,
+) -> Tuple[Dict[str, Mesh], str]: ...
 def mesh_polygons(
     size: int,
     features: Iterable[Mapping[str, Any]],
