@@ -346,14 +346,7 @@ impl Mesher {
     /// [`Mesher::mesh_geojson`].
     pub fn mesh_file(&mut self, path: &Path) -> Result<(Layout, Mesh), MesherError> {
         let layout = self.read_parsed(path, parse_geojson)?;
-        let mesh = self.mesh_validating(&layout).map_err(|e| match e {
-            MesherError::TooLarge { perimeter, .. } => MesherError::TooLarge {
-                perimeter,
-                file: Some(path.to_path_buf()),
-            },
-            MesherError::Input(e) => MesherError::Input(e.with_file(path)),
-            e => e,
-        })?;
+        let mesh = self.mesh_validating(&layout).map_err(|e| in_file(e, path))?;
         Ok((layout, mesh))
     }
 
@@ -384,15 +377,7 @@ impl Mesher {
     ) -> Result<(KicadImport, Vec<Mesh>), MesherError> {
         let import = self.read_parsed(path, |text| import_kicad(text, opts))?;
         let meshes = (import.layers.iter())
-            .map(|(_, layout)| {
-                self.mesh_checked(layout).map_err(|e| match e {
-                    MesherError::TooLarge { perimeter, .. } => MesherError::TooLarge {
-                        perimeter,
-                        file: Some(path.to_path_buf()),
-                    },
-                    e => e,
-                })
-            })
+            .map(|(_, layout)| self.mesh_checked(layout).map_err(|e| in_file(e, path)))
             .collect::<Result<_, _>>()?;
         Ok((import, meshes))
     }
@@ -413,6 +398,18 @@ impl Mesher {
 }
 
 /// `bytes` as text, or the reader's [`InputErrorKind::NotUtf8`] error.
+/// `e` naming the file `path`, as the command line's messages do.
+fn in_file(e: MesherError, path: &Path) -> MesherError {
+    match e {
+        MesherError::TooLarge { perimeter, .. } => MesherError::TooLarge {
+            perimeter,
+            file: Some(path.to_path_buf()),
+        },
+        MesherError::Input(e) => MesherError::Input(e.with_file(path)),
+        e => e,
+    }
+}
+
 fn utf8(bytes: &[u8]) -> Result<&str, InputError> {
     std::str::from_utf8(bytes).map_err(|_| match String::from_utf8(bytes.to_vec()) {
         Err(e) => InputError::from_utf8(&e),
