@@ -346,7 +346,9 @@ impl Mesher {
     /// [`Mesher::mesh_geojson`].
     pub fn mesh_file(&mut self, path: &Path) -> Result<(Layout, Mesh), MesherError> {
         let layout = self.read_parsed(path, parse_geojson)?;
-        let mesh = self.mesh_validating(&layout).map_err(|e| in_file(e, path))?;
+        let mesh = self
+            .mesh_validating(&layout)
+            .map_err(|e| in_file(e, path))?;
         Ok((layout, mesh))
     }
 
@@ -376,7 +378,9 @@ impl Mesher {
         opts: &KicadOptions,
     ) -> Result<(KicadImport, Vec<Mesh>), MesherError> {
         let import = self.read_parsed(path, |text| import_kicad(text, opts))?;
-        let meshes = (import.layers.iter())
+        let meshes = import
+            .layers
+            .iter()
             .map(|(_, layout)| self.mesh_checked(layout).map_err(|e| in_file(e, path)))
             .collect::<Result<_, _>>()?;
         Ok((import, meshes))

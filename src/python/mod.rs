@@ -322,7 +322,9 @@ fn _mesh_kicad(
         .detach(|| m.mesh_kicad_file(&path, &opts))
         .map_err(|e| to_py(py, e))?;
     let summary = import.report.to_string();
-    let layers = (import.layers.into_iter())
+    let layers = import
+        .layers
+        .into_iter()
         .zip(meshes)
         .map(|((name, layout), mesh)| (name, PyMesh { layout, mesh }))
         .collect();
