@@ -434,12 +434,16 @@ unsafe fn c_str<'a>(s: *const c_char, what: &str) -> Result<&'a str, Failure> {
 /// NULL (all copper) or a NULL-terminated array of net names to keep (`*` matches any
 /// characters). The mesh's border edges (tag 0) are the board's edge. Errors as
 /// `mm_mesh_file`, with the command line's messages (an unknown layer names the board's
-/// copper layers); the import summary is not reported here.
+/// copper layers). On success the import summary the command line prints (nets merged,
+/// shapes approximated, copper left out) goes to `summary` as `err` gets messages (cut to
+/// `summary_len - 1` bytes; nothing if NULL); on failure it is left as it is.
 ///
 /// # Safety
 /// `path` and `layer` are NULL or NUL-terminated; `nets` is NULL or a NULL-terminated array
-/// of NUL-terminated strings; otherwise as `mm_mesh_geojson`.
+/// of NUL-terminated strings; `summary` is NULL or has `summary_len` writable bytes;
+/// otherwise as `mm_mesh_geojson`.
 #[no_mangle]
+#[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn mm_mesh_kicad_file(
     path: *const c_char,
     layer: *const c_char,
@@ -447,6 +451,8 @@ pub unsafe extern "C" fn mm_mesh_kicad_file(
     nets: *const *const c_char,
     opts: *const mm_options,
     out: *mut *mut mm_mesh,
+    summary: *mut c_char,
+    summary_len: usize,
     err: *mut c_char,
     err_len: usize,
 ) -> c_int {
@@ -482,7 +488,10 @@ pub unsafe extern "C" fn mm_mesh_kicad_file(
         let mut mesher = unsafe { mesher(opts) }?;
         let (mut import, meshes) = mesher.mesh_kicad_file(path, &opts_k).map_err(from_mesher)?;
         match (import.layers.pop(), meshes.into_iter().next()) {
-            (Some((_, layout)), Some(mesh)) => Ok((layout, mesh)),
+            (Some((_, layout)), Some(mesh)) => {
+                put_message(summary, summary_len, &import.report.to_string());
+                Ok((layout, mesh))
+            }
             _ => Err((MM_ERR_INTERNAL, "the import made no layer".into())),
         }
     };

@@ -217,11 +217,14 @@ int mm_mesh_file(const char *path,
  * NULL (all copper) or a NULL-terminated array of net names to keep (`*` matches any
  * characters). The mesh's border edges (tag 0) are the board's edge. Errors as
  * `mm_mesh_file`, with the command line's messages (an unknown layer names the board's
- * copper layers); the import summary is not reported here.
+ * copper layers). On success the import summary the command line prints (nets merged,
+ * shapes approximated, copper left out) goes to `summary` as `err` gets messages (cut to
+ * `summary_len - 1` bytes; nothing if NULL); on failure it is left as it is.
  *
  * # Safety
  * `path` and `layer` are NULL or NUL-terminated; `nets` is NULL or a NULL-terminated array
- * of NUL-terminated strings; otherwise as `mm_mesh_geojson`.
+ * of NUL-terminated strings; `summary` is NULL or has `summary_len` writable bytes;
+ * otherwise as `mm_mesh_geojson`.
  */
 int mm_mesh_kicad_file(const char *path,
                        const char *layer,
@@ -229,6 +232,8 @@ int mm_mesh_kicad_file(const char *path,
                        const char *const *nets,
                        const struct mm_options *opts,
                        struct mm_mesh **out,
+                       char *summary,
+                       size_t summary_len,
                        char *err,
                        size_t err_len);
 

@@ -145,27 +145,32 @@ int main(int argc, char **argv) {
     mm_mesh_free(m);
 
     /* KiCad boards: bad arguments, an unknown layer, not a board; then two layers, one net. */
-    CHECK(mm_mesh_kicad_file(NULL, "F.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(mm_mesh_kicad_file(NULL, "F.Cu", 0, NULL, NULL, &m, NULL, 0, err, sizeof err) == MM_ERR_USAGE);
     CHECK(strcmp(err, "path is NULL") == 0);
-    CHECK(mm_mesh_kicad_file(kicad, NULL, 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(mm_mesh_kicad_file(kicad, NULL, 0, NULL, NULL, &m, NULL, 0, err, sizeof err) == MM_ERR_USAGE);
     CHECK(strcmp(err, "layer is NULL") == 0);
-    CHECK(mm_mesh_kicad_file(kicad, "F.Cu\xff", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(mm_mesh_kicad_file(kicad, "F.Cu\xff", 0, NULL, NULL, &m, NULL, 0, err, sizeof err) == MM_ERR_USAGE);
     const char *bad_nets[] = {"GND", "V\xff", NULL};
-    CHECK(mm_mesh_kicad_file(kicad, "F.Cu", 0, bad_nets, NULL, &m, err, sizeof err) == MM_ERR_USAGE);
-    CHECK(mm_mesh_kicad_file(kicad, "F.Cu", 0, NULL, &bad, &m, err, sizeof err) == MM_ERR_USAGE);
-    CHECK(mm_mesh_kicad_file("/nonexistent/b.kicad_pcb", "F.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_IO);
+    CHECK(mm_mesh_kicad_file(kicad, "F.Cu", 0, bad_nets, NULL, &m, NULL, 0, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(mm_mesh_kicad_file(kicad, "F.Cu", 0, NULL, &bad, &m, NULL, 0, err, sizeof err) == MM_ERR_USAGE);
+    CHECK(mm_mesh_kicad_file("/nonexistent/b.kicad_pcb", "F.Cu", 0, NULL, NULL, &m, NULL, 0, err, sizeof err) == MM_ERR_IO);
     m = (mm_mesh *)1;
-    CHECK(mm_mesh_kicad_file(kicad, "In7.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_INPUT && m == NULL);
+    CHECK(mm_mesh_kicad_file(kicad, "In7.Cu", 0, NULL, NULL, &m, NULL, 0, err, sizeof err) == MM_ERR_INPUT && m == NULL);
     printf("KICAD In7.Cu: %s\n", err);
     char skew_path[4096];
     snprintf(skew_path, sizeof skew_path, "%s/skew.geojson", dir);
-    CHECK(mm_mesh_kicad_file(skew_path, "F.Cu", 0, NULL, NULL, &m, err, sizeof err) == MM_ERR_INPUT);
+    CHECK(mm_mesh_kicad_file(skew_path, "F.Cu", 0, NULL, NULL, &m, NULL, 0, err, sizeof err) == MM_ERR_INPUT);
     CHECK(strstr(err, "KiCad") != NULL);
     const char *layers[] = {"F.Cu", "B.Cu"};
     const char *gnd[] = {"GND", NULL};
+    static char summary[4096];
     for (int l = 0; l < 2; l++) {
         for (int n = 0; n < 2; n++) {
-            CHECK(mm_mesh_kicad_file(kicad, layers[l], 50000, n ? gnd : NULL, NULL, &m, err, sizeof err) == MM_OK);
+            summary[0] = 'x';
+            CHECK(mm_mesh_kicad_file(kicad, layers[l], 50000, n ? gnd : NULL, NULL, &m, summary, sizeof summary,
+                                     err, sizeof err) == MM_OK);
+            CHECK(strncmp(summary, "KiCad board", 11) == 0 && strstr(summary, layers[l]) != NULL);
+            CHECK((strstr(summary, "left out by --net") != NULL) == (n == 1));
             CHECK(mm_mesh_validate(m, err, sizeof err) == MM_OK);
             printf("KICAD %s %s: %zu %zu %zu\n", layers[l], n ? "GND" : "all", mm_mesh_vertex_count(m),
                    mm_mesh_triangle_count(m), mm_mesh_boundary_edge_count(m));

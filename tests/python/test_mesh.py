@@ -303,6 +303,11 @@ def test_mesh_kicad_errors(kwargs, kind):
     assert e.value.kind == kind, str(e.value)
 
 
+def test_mesh_kicad_layers_once():
+    with pytest.raises(ValueError):
+        mm.mesh_kicad(KICAD, layers=["F.Cu", "F.Cu"])
+
+
 def test_mesh_kicad_not_a_board(sample):
     with pytest.raises(mm.InputError) as e:
         mm.mesh_kicad(sample)

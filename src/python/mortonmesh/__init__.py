@@ -99,6 +99,8 @@ def mesh_kicad(
         layers = [layers]
     if isinstance(nets, str):
         nets = [nets]
+    if len(set(layers)) != len(layers):
+        raise ValueError(f"layers {list(layers)!r}: each layer once")
     pairs, summary = _native._mesh_kicad(
         os.fspath(path), list(layers), grid, list(nets), balance, threads
     )
