@@ -401,7 +401,6 @@ impl Mesher {
     }
 }
 
-/// `bytes` as text, or the reader's [`InputErrorKind::NotUtf8`] error.
 /// `e` naming the file `path`, as the command line's messages do.
 fn in_file(e: MesherError, path: &Path) -> MesherError {
     match e {
@@ -414,6 +413,7 @@ fn in_file(e: MesherError, path: &Path) -> MesherError {
     }
 }
 
+/// `bytes` as text, or the reader's [`InputErrorKind::NotUtf8`] error.
 fn utf8(bytes: &[u8]) -> Result<&str, InputError> {
     std::str::from_utf8(bytes).map_err(|_| match String::from_utf8(bytes.to_vec()) {
         Err(e) => InputError::from_utf8(&e),

@@ -242,10 +242,7 @@ impl Mesh {
         scratch: &mut MeshScratch,
         out: &mut Mesh,
     ) -> Result<MeshTimes, Error> {
-        if let Err(e) = check_tree(layout, tree) {
-            scratch.ready = false;
-            return Err(e);
-        }
+        check_tree(layout, tree, scratch)?;
         Mesh::mesh_leaves(layout, Cow::Borrowed(tree.leaves()), scratch, out).0
     }
 
@@ -258,8 +255,7 @@ impl Mesh {
         scratch: &mut MeshScratch,
         out: &mut Mesh,
     ) -> (Result<MeshTimes, Error>, Vec<Key>) {
-        if let Err(e) = check_tree(layout, &tree) {
-            scratch.ready = false;
+        if let Err(e) = check_tree(layout, &tree, scratch) {
             return (Err(e), tree.into_leaves());
         }
         let (result, leaves) =
@@ -369,8 +365,13 @@ impl Ctx<'_> {
 }
 
 /// Errors unless `tree` can be meshed for `layout`: the same domain, no leaf finer than a grid
-/// unit, and few enough leaves for `u32` indices.
-fn check_tree(layout: &Layout, tree: &LinearTree) -> Result<(), Error> {
+/// unit, and few enough leaves for `u32` indices. On an error the records made ahead in
+/// `scratch` (for this call only) are dropped.
+fn check_tree(layout: &Layout, tree: &LinearTree, scratch: &mut MeshScratch) -> Result<(), Error> {
+    tree_fits(layout, tree).inspect_err(|_| scratch.ready = false)
+}
+
+fn tree_fits(layout: &Layout, tree: &LinearTree) -> Result<(), Error> {
     if tree.size_log2() != layout.size_log2() {
         return Err(Error::InvalidTree(format!(
             "tree domain 2^{} differs from layout domain 2^{}",

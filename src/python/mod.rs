@@ -311,8 +311,7 @@ fn _mesh_kicad(
     threads: Option<usize>,
 ) -> PyResult<(Vec<(String, PyMesh)>, String)> {
     let mut m = mesher(py, balance, threads)?;
-    let grid_nm =
-        parse_grid(grid).map_err(|e| input_error(py, format!("{:?}", e.kind()), e.to_string()))?;
+    let grid_nm = parse_grid(grid).map_err(|e| to_py(py, e.into()))?;
     let opts = KicadOptions {
         layers,
         grid_nm,

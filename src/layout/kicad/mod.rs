@@ -69,7 +69,7 @@ pub struct KicadImport {
 }
 
 /// The most lattice cells an import rasterises (the board's width × height in grid units):
-/// a board of 400 mm square on the 25 µm grid. The import needs about 15 bytes a cell at its
+/// a board of 400 mm square on the 25 µm grid. The import needs about 14 bytes a cell at its
 /// peak, 4 GB here.
 pub const MAX_CELLS: u64 = 1 << 28;
 
