@@ -1,6 +1,7 @@
 //! The links pass: each leaf finds the leaves holding the cells just east and just north of
-//! its lower-left corner (searching forward from its own index: a count without branches over
-//! the next few leaves, which hold the cell about half the time, else a galloping search).
+//! its lower-left corner (searching forward from its own index, or from where the last link
+//! out of a quadrant of the same level landed: a count without branches over the next few
+//! leaves, which hold the cell about half the time, else a galloping search).
 //! That tells it whether its E and N sides are finer, and it tells a coarser neighbour, always
 //! a later leaf, that *its* W or S side is finer, so no leaf searches west or south.
 //!
@@ -10,7 +11,7 @@
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::key::{Dir, Key};
+use crate::key::{Dir, Key, MAX_LEVEL};
 use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::{BORDER, CHUNK, FINER, NONE};
 use crate::slices::{for_overwrite, reset};
@@ -46,12 +47,13 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
             // Flags for a coarser neighbour (always a later leaf) beyond this chunk.
             let mut later: Vec<(u32, u8)> = Vec::new();
             let mut unbalanced = false;
+            let (mut ce, mut cn) = ([0usize; LEVELS], [0usize; LEVELS]);
             for j in 0..es.len() {
                 let i = first + j;
                 let k = leaves[i];
                 let l = k.level();
-                es[j] = link(leaves, i, k, Dir::E);
-                ns[j] = link(leaves, i, k, Dir::N);
+                es[j] = link(leaves, i, k, Dir::E, &mut ce);
+                ns[j] = link(leaves, i, k, Dir::N, &mut cn);
                 // On the S or W border of Q: y or x 0, as Q's.
                 let mut own = 0u8;
                 if k.same_y(Key::ROOT) {
@@ -93,11 +95,20 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     Ok(())
 }
 
+/// One search cursor per level of the quadrant a link crosses out of.
+const LEVELS: usize = MAX_LEVEL as usize;
+
 /// The leaf holding the cell across side `d` (E or N) of the SW corner of leaf `i` (key `k`),
 /// [`NONE`] at the border of Q. Always inlined, so that each direction's code is specialised
 /// (the key arithmetic for a constant direction is a few instructions).
+///
+/// `cursors[a]` is the last leaf found for a link out of a level-`a + 1` quadrant into its
+/// sibling. Such links, taken in Morton order, ask for cells in Morton order (along one
+/// sibling's side they go up that side; from one quadrant to the next, the siblings come in
+/// the quadrants' order), so the search starts at the cursor or at `i`, whichever is later:
+/// a short step along the sibling's side instead of a gallop from `i` across the quadrant.
 #[inline(always)]
-fn link(leaves: &[Key], i: usize, k: Key, d: Dir) -> u32 {
+fn link(leaves: &[Key], i: usize, k: Key, d: Dir, cursors: &mut [usize; LEVELS]) -> u32 {
     // East of a west child is its sibling, where the next leaf starts (the root is no child).
     if d == Dir::E && k.level() > 0 && k.child_index() & 1 == 0 {
         return i as u32 + 1;
@@ -114,6 +125,46 @@ fn link(leaves: &[Key], i: usize, k: Key, d: Dir) -> u32 {
     if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
         i as u32 + 2
     } else {
-        gallop_forward(leaves, i, cell) as u32
+        let cursor = &mut cursors[k.common_level(nb) as usize];
+        *cursor = gallop_forward(leaves, i.max(*cursor), cell);
+        *cursor as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tree::LinearTree;
+    use crate::Balance;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Every link is the leaf a plain binary search finds (the cursors only shorten the
+        /// search), and the flags say which sides are finer, on random balanced trees.
+        #[test]
+        fn links_match_a_plain_search(picks in prop::collection::vec(any::<u64>(), 0..400), d in 1..=9u32) {
+            let mut leaves = vec![Key::ROOT];
+            for p in picks {
+                let i = (p as usize) % leaves.len();
+                let k = leaves[i];
+                if k.level() < d {
+                    leaves.splice(i..=i, k.children().unwrap());
+                }
+            }
+            let tree = LinearTree::from_leaves(d, leaves).unwrap().balance(Balance::Edge);
+            let leaves = tree.leaves();
+            let mut got = Links::default();
+            links(leaves, &mut got).unwrap();
+            for (i, &k) in leaves.iter().enumerate() {
+                for (d, link, side) in [(Dir::E, got.east[i], E), (Dir::N, got.north[i], N)] {
+                    let want = k.neighbour(d).map_or(NONE, |nb| {
+                        (leaves.partition_point(|&l| l <= nb.first_cell()) - 1) as u32
+                    });
+                    prop_assert_eq!(link, want, "leaf {} {:?} side {:?}", i, k, d);
+                    let finer = tree.neighbours(i, d).len() > 1;
+                    prop_assert_eq!(got.flags[i] & FINER[side] != 0, finer);
+                }
+            }
+        }
     }
 }
