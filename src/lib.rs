@@ -74,10 +74,10 @@ pub use io::{
 };
 pub use key::{Dir, Key, MAX_LEVEL};
 pub use layout::{
-    board, board_for_leaves, import_kicad, parse_geojson, parse_grid, parse_layout, read_layout,
-    validate_layout, Edge, Feature, ImportReport, InputError, InputErrorKind, KicadImport,
-    KicadOptions, LayerReport, Layout, LayoutBuilder, Point, Polygon, Rings, Site, MAX_CELLS,
-    MAX_COMPONENTS,
+    board, board_for_leaves, check_import, import_kicad, import_kicad_unchecked, parse_geojson,
+    parse_grid, parse_layout, read_layout, validate_layout, Edge, Feature, ImportReport,
+    InputError, InputErrorKind, KicadImport, KicadOptions, LayerReport, Layout, LayoutBuilder,
+    Point, Polygon, Rings, Site, MAX_CELLS, MAX_COMPONENTS,
 };
 pub use mesh::locate::Locator;
 pub use mesh::{Mesh, MeshRecords, MeshStats, MeshTimes, BORDER_TAG};

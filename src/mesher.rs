@@ -13,8 +13,8 @@ use crate::io::Format;
 use crate::key::Key;
 use crate::layout::geom::Layout;
 use crate::layout::{
-    import_kicad, parse_geojson, parse_layout, validate_layout, InputError, InputErrorKind,
-    KicadImport, KicadOptions,
+    check_import, import_kicad_unchecked, parse_geojson, parse_layout, validate_layout, InputError,
+    InputErrorKind, KicadImport, KicadOptions,
 };
 use crate::mesh::{Mesh, MeshScratch};
 use crate::tree::{Balance, LinearTree};
@@ -237,17 +237,22 @@ impl Mesher {
         result
     }
 
-    /// Validates a parsed layout and meshes it, the validation beside the build and balance;
-    /// the errors of [`validate_layout`] then [`Mesher::mesh_checked`], in that order.
-    fn mesh_validating(&mut self, layout: &Layout) -> Result<Mesh, MesherError> {
+    /// Validates a parsed layout (with [`validate_layout`], or [`check_import`] for a KiCad
+    /// import's) and meshes it, the validation beside the build and balance; the errors of
+    /// the validation then [`Mesher::mesh_checked`], in that order.
+    fn mesh_validating(
+        &mut self,
+        layout: &Layout,
+        validate: fn(&Layout) -> Result<(), InputError>,
+    ) -> Result<Mesh, MesherError> {
         if let Err(e) = Mesher::check_size(layout) {
             // An invalid layout is reported as such even when it is also too large.
-            self.run(|| validate_layout(layout))?;
+            self.run(|| validate(layout))?;
             return Err(e);
         }
         let mut mesh = Mesh::default();
         self.pipeline(layout, &mut mesh, || {
-            validate_layout(layout).map_err(MesherError::from)
+            validate(layout).map_err(MesherError::from)
         })?;
         Ok(mesh)
     }
@@ -288,7 +293,7 @@ impl Mesher {
     /// ```
     pub fn mesh_geojson(&mut self, text: &str) -> Result<(Layout, Mesh), MesherError> {
         let layout = self.run(|| parse_geojson(text))?;
-        let mesh = self.mesh_validating(&layout)?;
+        let mesh = self.mesh_validating(&layout, validate_layout)?;
         Ok((layout, mesh))
     }
 
@@ -347,15 +352,16 @@ impl Mesher {
     pub fn mesh_file(&mut self, path: &Path) -> Result<(Layout, Mesh), MesherError> {
         let layout = self.read_parsed(path, parse_geojson)?;
         let mesh = self
-            .mesh_validating(&layout)
+            .mesh_validating(&layout, validate_layout)
             .map_err(|e| in_file(e, path))?;
         Ok((layout, mesh))
     }
 
     /// Imports a KiCad board file's copper layers as the command line does
-    /// ([`import_kicad`]: each layer a validated layout with the board outline as its mesh
-    /// domain; errors name the file) and meshes each ([`Mesher::mesh_checked`]). The meshes
-    /// are in the order of [`KicadImport::layers`], that is of `opts.layers`.
+    /// ([`import_kicad`](crate::import_kicad): each layer a validated layout with the board
+    /// outline as its mesh domain; errors name the file) and meshes each
+    /// ([`Mesher::mesh_checked`]), each layout's check ([`check_import`]) beside its build.
+    /// The meshes are in the order of [`KicadImport::layers`], that is of `opts.layers`.
     ///
     /// ```
     /// let mut mesher = mortonmesh::Mesher::default();
@@ -377,11 +383,15 @@ impl Mesher {
         path: &Path,
         opts: &KicadOptions,
     ) -> Result<(KicadImport, Vec<Mesh>), MesherError> {
-        let import = self.read_parsed(path, |text| import_kicad(text, opts))?;
+        // Each layout's check (the import's last step) runs beside its build.
+        let import = self.read_parsed(path, |text| import_kicad_unchecked(text, opts))?;
         let meshes = import
             .layers
             .iter()
-            .map(|(_, layout)| self.mesh_checked(layout).map_err(|e| in_file(e, path)))
+            .map(|(_, layout)| {
+                self.mesh_validating(layout, check_import)
+                    .map_err(|e| in_file(e, path))
+            })
             .collect::<Result<_, _>>()?;
         Ok((import, meshes))
     }

@@ -604,10 +604,20 @@ fn mesh_check_tree_bench_and_batch_read_kicad_boards() {
             .count()
             > 100
     );
-    let (code, out, err) = on_grid(&["bench", "k.kicad_pcb", "--repeat", "1", "--json"]);
+    let (code, out, err) = on_grid(&[
+        "bench",
+        "k.kicad_pcb",
+        "--repeat",
+        "1",
+        "--json",
+        "--threads",
+        "2",
+    ]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("\"leaves\""), "{out}");
     assert!(out.contains("\"kicad_import\":true"), "{out}");
+    // The import's check of its layout ran beside the build, as GeoJSON's validation does.
+    assert!(out.contains("\"validate_beside\":true"), "{out}");
     // The table says what its parse line is.
     let (code, out, err) = on_grid(&["bench", "k.kicad_pcb", "--repeat", "1"]);
     assert_eq!(code, 0, "{err}");

@@ -3,8 +3,8 @@
 //! grid, and measured deviation where it is curved.
 
 use mortonmesh::{
-    import_kicad, validate_layout, Balance, Feature, KicadImport, KicadOptions, Layout, LinearTree,
-    Polygon,
+    check_import, import_kicad, import_kicad_unchecked, parse_geojson, validate_layout, Balance,
+    Feature, InputErrorKind, KicadImport, KicadOptions, Layout, LinearTree, Polygon,
 };
 
 fn data(name: &str) -> String {
@@ -492,4 +492,38 @@ fn a_kicad10_board_from_another_project_meshes_on_its_outline() {
             .copied()
     };
     assert_eq!((zone_fills(0), zone_fills(1)), (Some(1), Some(1)));
+}
+
+/// The import in two steps (as the command line runs it: the check beside the build) makes
+/// the same layouts, and its check reports a layout that breaks the rules as the import's bug.
+#[test]
+fn unchecked_import_then_check_is_the_import() {
+    let text = data("v10_voltage_divider.kicad_pcb");
+    let opts = KicadOptions {
+        layers: vec!["F.Cu".into(), "B.Cu".into()],
+        ..KicadOptions::default()
+    };
+    let checked = import_kicad(&text, &opts).unwrap();
+    let unchecked = import_kicad_unchecked(&text, &opts).unwrap();
+    assert_eq!(checked.layers.len(), 2);
+    for ((a, la), (b, lb)) in checked.layers.iter().zip(&unchecked.layers) {
+        assert_eq!(a, b);
+        assert_eq!(la.features(), lb.features());
+        assert_eq!(la.domain(), lb.domain());
+        check_import(lb).unwrap();
+    }
+    assert_eq!(checked.report.to_string(), unchecked.report.to_string());
+    // Two squares that overlap: not something the import makes, so a bug if it did.
+    let bad = parse_geojson(
+        r#"{"type": "FeatureCollection", "size": 16, "features": [
+            {"type": "Feature", "properties": {"name": "a"}, "geometry": {"type": "Polygon",
+             "coordinates": [[[1, 1], [5, 1], [5, 5], [1, 5], [1, 1]]]}},
+            {"type": "Feature", "properties": {"name": "b"}, "geometry": {"type": "Polygon",
+             "coordinates": [[[3, 3], [7, 3], [7, 7], [3, 7], [3, 3]]]}}]}"#,
+    )
+    .unwrap();
+    let e = check_import(&bad).unwrap_err();
+    assert_eq!(e.kind(), InputErrorKind::ImportInvariant);
+    assert!(e.message().contains("a bug"), "{e}");
+    assert!(validate_layout(&bad).is_err());
 }

@@ -750,15 +750,14 @@ fn run_bench(
             .map(|p| (p.clone(), Format::MshBinary))
             .collect();
         let r = if kicad_file {
-            pipeline::load_text_as(&text, true, kicad, Validation::Now, Instant::now()).and_then(
-                |(l, _)| match l.first() {
+            pipeline::load_text_as(&text, true, kicad, Validation::BesideBuild, Instant::now())
+                .and_then(|(l, _)| match l.first() {
                     Some(l) => job.run_loaded(l, &targets, None),
                     None => Err(Failure::Internal(Error::Write {
                         kind: std::io::ErrorKind::Other,
                         message: "the import gave no layer".into(),
                     })),
-                },
-            )
+                })
         } else {
             job.run_text(&text, &targets, None)
         };

@@ -9,9 +9,9 @@ use serde::Serialize;
 
 use mortonmesh::pointer::PointerTree;
 use mortonmesh::{
-    import_kicad, parse_geojson, parse_grid, validate_layout, write_mesh_file, Balance, Error,
-    Format, InputError, Key, KicadOptions, Layout, LinearTree, Mesh, MeshRecords, MeshTimes,
-    MAX_PERIMETER,
+    check_import, import_kicad, import_kicad_unchecked, parse_geojson, parse_grid, validate_layout,
+    write_mesh_file, Balance, Error, Format, InputError, Key, KicadOptions, Layout, LinearTree,
+    Mesh, MeshRecords, MeshTimes, MAX_PERIMETER,
 };
 
 /// Which quadtree does the work.
@@ -98,7 +98,8 @@ pub struct Phases {
     /// the validation, where that ran there): their time (in `mesh_passes`) is not part of
     /// `mesh`.
     pub records_beside: bool,
-    /// The input was a KiCad board: `parse` is its import, which validates what it makes.
+    /// The input was a KiCad board: `parse` is its import (`validate` its check of each
+    /// layout, [`check_import`], where that ran beside the build; else part of `parse`).
     pub kicad_import: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub write: Option<f64>,
@@ -262,6 +263,17 @@ pub struct Loaded {
     pub validated: bool,
 }
 
+impl Loaded {
+    /// Validates the layout: a KiCad layer by the import's check (a failure is the import's
+    /// bug), GeoJSON by the rules of the input.
+    fn validate(&self) -> Result<(), InputError> {
+        match self.layer {
+            Some(_) => check_import(&self.layout),
+            None => validate_layout(&self.layout),
+        }
+    }
+}
+
 /// When a GeoJSON layout is validated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Validation {
@@ -278,9 +290,8 @@ pub fn read_text(path: &Path) -> Result<String, Failure> {
     String::from_utf8(bytes).map_err(|e| Failure::Input(InputError::from_utf8(&e)))
 }
 
-/// Reads an input file, GeoJSON or KiCad (by extension), validated now or later (a KiCad
-/// import always validates): one layout per layer, and the KiCad import summary (`None` for
-/// GeoJSON).
+/// Reads an input file, GeoJSON or KiCad (by extension), validated now or later: one layout
+/// per layer, and the KiCad import summary (`None` for GeoJSON).
 pub fn load_all(
     path: &Path,
     kicad: &KicadArgs,
@@ -301,8 +312,13 @@ pub fn load_text_as(
 ) -> Result<(Vec<Loaded>, Option<String>), Failure> {
     if kicad_file {
         let opts = kicad.options()?;
-        let import = import_kicad(text, &opts).map_err(Failure::Input)?;
-        // The import validates each layout; all of it counts as parsing.
+        // The import's own check of each layout (`check_import`) is its validation: run
+        // beside the build like GeoJSON's, or as part of the import (then counted as parsing).
+        let import = match when {
+            Validation::Now => import_kicad(text, &opts),
+            Validation::BesideBuild => import_kicad_unchecked(text, &opts),
+        }
+        .map_err(Failure::Input)?;
         let secs = [t.elapsed().as_secs_f64(), 0.0];
         let summary = import.report.to_string();
         let loaded = import
@@ -312,7 +328,7 @@ pub fn load_text_as(
                 layer: Some(l),
                 layout,
                 secs,
-                validated: true,
+                validated: when == Validation::Now,
             })
             .collect();
         return Ok((loaded, Some(summary)));
@@ -394,7 +410,7 @@ impl Job {
         };
         if !loaded.validated && check_size(layout).is_err() {
             // An invalid layout is reported as such even when it is also too large.
-            validate_layout(layout).map_err(Failure::Input)?;
+            loaded.validate().map_err(Failure::Input)?;
         }
         check_size(layout)?;
         let mut p = Phases {
@@ -414,7 +430,7 @@ impl Job {
                 let valid = if loaded.validated {
                     (Ok(()), p.validate)
                 } else {
-                    timed(|| validate_layout(layout))
+                    timed(|| loaded.validate())
                 };
                 if valid.0.is_ok() && linear {
                     records = Some(MeshRecords::new(layout));
@@ -584,7 +600,8 @@ impl BenchReport {
                 "validate" if s.validate_beside => {
                     "  (on its own thread, beside build and balance)"
                 }
-                "parse" if s.kicad_import => "  (the KiCad import, its own validation included)",
+                "parse" if s.kicad_import && s.validate > 0.0 => "  (the KiCad import)",
+                "parse" if s.kicad_import => "  (the KiCad import, its check included)",
                 _ => "",
             };
             out += &format!(

@@ -23,5 +23,6 @@ pub use generate::{board, board_for_leaves, MAX_COMPONENTS};
 pub use geojson::{parse_geojson, parse_layout, read_layout};
 pub use geom::{Edge, Feature, Layout, Point, Polygon};
 pub use kicad::{
-    import_kicad, parse_grid, ImportReport, KicadImport, KicadOptions, LayerReport, MAX_CELLS,
+    check_import, import_kicad, import_kicad_unchecked, parse_grid, ImportReport, KicadImport,
+    KicadOptions, LayerReport, MAX_CELLS,
 };

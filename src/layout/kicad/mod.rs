@@ -176,6 +176,34 @@ pub(crate) const NO_NET: &str = "(no net)";
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn import_kicad(text: &str, opts: &KicadOptions) -> Result<KicadImport, InputError> {
+    let import = import_kicad_unchecked(text, opts)?;
+    import
+        .layers
+        .par_iter()
+        .try_for_each(|(_, layout)| check_import(layout))?;
+    Ok(import)
+}
+
+/// [`import_kicad`] without its last step, [`check_import`] on each layout, for a caller that
+/// runs that check itself beside other work (the command line runs it beside the build, as it
+/// validates GeoJSON). The layouts are valid by construction; the check is there to catch a
+/// bug of the import, so do not mesh a layout before it has passed.
+///
+/// ```
+/// use mortonmesh::{check_import, import_kicad_unchecked, KicadOptions};
+///
+/// let board = std::fs::read_to_string("tests/data/kicad/v10_voltage_divider.kicad_pcb")?;
+/// let import = import_kicad_unchecked(&board, &KicadOptions::default())?;
+/// let (_, layout) = &import.layers[0];
+/// let (checked, tree) = rayon::join(
+///     || check_import(layout),
+///     || mortonmesh::LinearTree::from_layout(layout),
+/// );
+/// checked?;
+/// assert!(tree.len() > 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn import_kicad_unchecked(text: &str, opts: &KicadOptions) -> Result<KicadImport, InputError> {
     let root = match sexpr::parse(text) {
         Ok(r) => r,
         Err(e) if text.trim_start().starts_with("(kicad_pcb") => {
@@ -333,6 +361,15 @@ fn not_kicad() -> InputError {
         K::NotKicad,
         "not a KiCad board file: it does not start with `(kicad_pcb`".into(),
     )
+}
+
+/// The last step of [`import_kicad`], for a layout of [`import_kicad_unchecked`]:
+/// [`validate_layout`], a failure reported as a bug of the import
+/// ([`InputErrorKind::ImportInvariant`](crate::InputErrorKind::ImportInvariant)).
+///
+/// [`validate_layout`]: crate::validate_layout
+pub fn check_import(layout: &Layout) -> Result<(), InputError> {
+    super::check::validate_layout(layout).map_err(|e| invariant(e.to_string()))
 }
 
 fn invariant(what: String) -> InputError {
@@ -504,7 +541,7 @@ impl PartialRows {
 }
 
 /// The rest of a layer once the outline is known: what reaches outside it is counted and
-/// clipped, the lattice repaired and traced, the layout made and validated.
+/// clipped, the lattice repaired and traced, the layout made (validated by [`check_import`]).
 fn finish_layer(
     p: PaintedLayer,
     board: &board::Board,
@@ -588,6 +625,5 @@ fn finish_layer(
         .and_then(|l| l.with_domain(domain.to_vec()))
         .map_err(|e| invariant(e.to_string()))?;
     lr.edges = layout.edge_count();
-    super::check::validate_layout(&layout).map_err(|e| invariant(e.to_string()))?;
     Ok((layout, lr))
 }
