@@ -83,15 +83,19 @@ fn bench(c: &mut Criterion) {
         ("msh-binary", Format::MshBinary),
         ("msh-ascii", Format::Msh),
         ("vtu", Format::Vtu),
+        ("vtu-ascii", Format::VtuAscii),
     ] {
         let mut probe = Vec::new();
         write_mesh(&mesh, &layout, f, &mut probe).expect("write");
         g.throughput(Throughput::Bytes(probe.len() as u64));
+        // Into one buffer, reused: the writer's own speed, not the first touch of fresh pages
+        // (which this VM makes slow and erratic, docs/BENCHMARKS.md).
+        let mut out = Vec::with_capacity(probe.len());
         g.bench_function(name, |b| {
             b.iter(|| {
-                let mut out = Vec::with_capacity(probe.len());
+                out.clear();
                 write_mesh(&mesh, &layout, f, &mut out).expect("write");
-                black_box(out)
+                black_box(out.len())
             })
         });
     }

@@ -11,6 +11,7 @@
 //! synced.
 
 mod atomic;
+mod blocks;
 mod geojson;
 mod msh;
 mod svg;

@@ -2,6 +2,9 @@
 
 use std::io::{self, Write};
 
+use rayon::prelude::*;
+
+use super::blocks::{dec_line, write_blocks};
 use super::{put_u64, stream_error, Groups};
 use crate::error::Error;
 use crate::layout::geom::Layout;
@@ -262,18 +265,29 @@ impl Plan<'_> {
                 e.sp()?;
                 e.size(n)?;
                 e.nl()?;
-                for i in 1..=n {
-                    e.size(i)?;
-                    e.nl()?;
-                }
-                for v in &self.mesh.vertices {
-                    e.coord(v[0])?;
-                    e.sp()?;
-                    e.coord(v[1])?;
-                    e.sp()?;
-                    e.coord(0)?;
-                    e.nl()?;
-                }
+                let binary = e.binary;
+                write_blocks(e.w, n as usize, |r, buf| {
+                    for i in r {
+                        let tag = i as u64 + 1;
+                        if binary {
+                            buf.extend_from_slice(&tag.to_le_bytes());
+                        } else {
+                            dec_line(buf, &[tag]);
+                        }
+                    }
+                })?;
+                let vertices = &self.mesh.vertices;
+                write_blocks(e.w, vertices.len(), |r, buf| {
+                    for v in &vertices[r] {
+                        if binary {
+                            for c in [v[0], v[1], 0] {
+                                buf.extend_from_slice(&f64::from(c).to_le_bytes());
+                            }
+                        } else {
+                            dec_line(buf, &[v[0] as u64, v[1] as u64, 0]);
+                        }
+                    }
+                })?;
             }
         }
         e.end("Nodes")
@@ -323,34 +337,57 @@ impl Plan<'_> {
                 e.sp()?;
                 e.size(items.len() as u64)?;
                 e.nl()?;
-                for &i in items {
-                    e.size(first + i as u64)?;
-                    let at = i as usize * k;
-                    for &v in &nodes[at..at + k] {
-                        e.sp()?;
-                        e.size(v as u64 + 1)?;
+                let binary = e.binary;
+                write_blocks(e.w, items.len(), |r, buf| {
+                    for &i in &items[r] {
+                        let at = i as usize * k;
+                        let mut row = [first + i as u64, 0, 0, 0];
+                        for (slot, &v) in row[1..].iter_mut().zip(&nodes[at..at + k]) {
+                            *slot = v as u64 + 1;
+                        }
+                        if binary {
+                            row[..=k]
+                                .iter()
+                                .for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
+                        } else {
+                            dec_line(buf, &row[..=k]);
+                        }
                     }
-                    e.nl()?;
-                }
+                })?;
             }
         }
         e.end("Elements")
     }
 }
 
-/// `[min x, min y, max x, max y]` over the nodes of the elements `items` (`k` nodes each).
+/// `[min x, min y, max x, max y]` over the nodes of the elements `items` (`k` nodes each), in
+/// parallel over blocks of items (min and max do not depend on the order).
 fn bbox(vertices: &[[u32; 2]], nodes: &[u32], k: usize, items: &[u32]) -> [u32; 4] {
-    let mut b = [u32::MAX, u32::MAX, 0, 0];
-    for &i in items {
-        let at = i as usize * k;
-        for &v in &nodes[at..at + k] {
-            let p = vertices[v as usize];
-            b[0] = b[0].min(p[0]);
-            b[1] = b[1].min(p[1]);
-            b[2] = b[2].max(p[0]);
-            b[3] = b[3].max(p[1]);
+    let part = |items: &[u32]| {
+        let mut b = [u32::MAX, u32::MAX, 0, 0];
+        for &i in items {
+            let at = i as usize * k;
+            for &v in &nodes[at..at + k] {
+                let p = vertices[v as usize];
+                b[0] = b[0].min(p[0]);
+                b[1] = b[1].min(p[1]);
+                b[2] = b[2].max(p[0]);
+                b[3] = b[3].max(p[1]);
+            }
         }
-    }
+        b
+    };
+    let b = items.par_chunks(1 << 14).map(part).reduce(
+        || [u32::MAX, u32::MAX, 0, 0],
+        |a, b| {
+            [
+                a[0].min(b[0]),
+                a[1].min(b[1]),
+                a[2].max(b[2]),
+                a[3].max(b[3]),
+            ]
+        },
+    );
     if b[0] > b[2] {
         [0; 4]
     } else {
