@@ -19,6 +19,8 @@ mod vtu;
 
 use std::collections::{btree_map::Entry, BTreeMap, HashSet};
 use std::io::{BufWriter, Write};
+
+use rayon::prelude::*;
 use std::path::Path;
 
 use crate::error::Error;
@@ -337,49 +339,75 @@ struct Groups {
 }
 
 impl Groups {
-    /// Groups the indices of `values` by value (a stable counting sort).
+    /// Groups the indices of `values` by value (a stable counting sort), in parallel over
+    /// parts of the values: each part counts its runs, and writes its items of each group into
+    /// its own piece of the group (the pieces of one group in the parts' order).
     fn new(values: &[u32]) -> Groups {
-        let mut counts: BTreeMap<u32, usize> = BTreeMap::new();
-        let mut run: Option<(u32, usize)> = None;
-        for &v in values {
-            match &mut run {
-                Some((k, c)) if *k == v => *c += 1,
-                _ => {
-                    if let Some((k, c)) = run {
-                        *counts.entry(k).or_insert(0) += c;
-                    }
-                    run = Some((v, 1));
+        const PART: usize = 1 << 16;
+        let counts: Vec<BTreeMap<u32, usize>> = values
+            .par_chunks(PART)
+            .map(|part| {
+                let mut c = BTreeMap::new();
+                for run in part.chunk_by(|a, b| a == b) {
+                    *c.entry(run[0]).or_insert(0) += run.len();
                 }
+                c
+            })
+            .collect();
+        let mut total: BTreeMap<u32, usize> = BTreeMap::new();
+        for c in &counts {
+            for (&k, &n) in c {
+                *total.entry(k).or_insert(0) += n;
             }
         }
-        if let Some((k, c)) = run {
-            *counts.entry(k).or_insert(0) += c;
-        }
-        let keys: Vec<u32> = counts.keys().copied().collect();
+        let keys: Vec<u32> = total.keys().copied().collect();
         let mut starts = Vec::with_capacity(keys.len() + 1);
-        let mut at = 0;
         starts.push(0);
-        for c in counts.values() {
-            at += c;
-            starts.push(at);
+        for n in total.values() {
+            starts.push(starts[starts.len() - 1] + n);
         }
-        let mut cursor: Vec<usize> = starts[..keys.len()].to_vec();
+        // Every part's piece of every group it has: (start, length, part), then cut out of
+        // `order` in the order of their starts.
+        let mut cursor = starts[..keys.len()].to_vec();
+        let mut at: Vec<(usize, usize, usize)> = Vec::new();
+        for (p, c) in counts.iter().enumerate() {
+            for (k, &n) in c {
+                // Every part's key is a key.
+                let g = keys.binary_search(k).unwrap_or(0);
+                at.push((cursor[g], n, p));
+                cursor[g] += n;
+            }
+        }
+        at.sort_unstable();
         let mut order = vec![0u32; values.len()];
-        let mut last: Option<(u32, usize)> = None;
-        for (i, &v) in values.iter().enumerate() {
-            let g = match last {
-                Some((k, g)) if k == v => g,
-                _ => {
-                    // Every value is a key, so the search always succeeds.
-                    let g = keys.binary_search(&v).unwrap_or(0);
-                    last = Some((v, g));
-                    g
-                }
-            };
-            let c = &mut cursor[g];
-            order[*c] = i as u32;
-            *c += 1;
+        let mut pieces: Vec<Vec<&mut [u32]>> = counts.iter().map(|_| Vec::new()).collect();
+        let mut rest = order.as_mut_slice();
+        for &(_, n, p) in &at {
+            let (piece, tail) = std::mem::take(&mut rest).split_at_mut(n);
+            pieces[p].push(piece);
+            rest = tail;
         }
+        // A part's pieces came out in the order of its keys (the groups' order is the keys').
+        pieces
+            .into_par_iter()
+            .zip(values.par_chunks(PART))
+            .zip(counts.par_iter())
+            .enumerate()
+            .for_each(|(p, ((mut pieces, part), c))| {
+                let slot: BTreeMap<u32, usize> =
+                    c.keys().enumerate().map(|(j, &k)| (k, j)).collect();
+                let mut filled = vec![0usize; pieces.len()];
+                let mut i = p * PART;
+                for run in part.chunk_by(|a, b| a == b) {
+                    let s = slot.get(&run[0]).copied().unwrap_or(0);
+                    let f = filled[s];
+                    for (d, i) in pieces[s][f..f + run.len()].iter_mut().zip(i..) {
+                        *d = i as u32;
+                    }
+                    filled[s] += run.len();
+                    i += run.len();
+                }
+            });
         Groups {
             keys,
             starts,
@@ -533,4 +561,36 @@ fn unique_among(mut names: Vec<String>, keys: &[u32], used: &mut HashSet<String>
 fn put_u64<W: Write>(w: &mut W, v: u64) -> std::io::Result<()> {
     let mut b = itoa::Buffer::new();
     w.write_all(b.format(v).as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Groups;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The groups are a stable sort of the indices by value, over parts of the values
+        /// (runs and keys spanning parts, keys in some parts only).
+        #[test]
+        fn groups_are_a_stable_sort(
+            runs in prop::collection::vec((0u32..6, 1usize..40_000), 0..12),
+        ) {
+            let values: Vec<u32> = runs
+                .iter()
+                .flat_map(|&(v, n)| std::iter::repeat_n(v * 7919, n))
+                .collect();
+            let g = Groups::new(&values);
+            let mut want: Vec<u32> = (0..values.len() as u32).collect();
+            want.sort_by_key(|&i| values[i as usize]);
+            let mut keys = values.clone();
+            keys.sort_unstable();
+            keys.dedup();
+            prop_assert_eq!(&g.keys, &keys);
+            prop_assert_eq!(&g.order, &want);
+            for k in 0..g.len() {
+                let (key, items) = g.group(k);
+                prop_assert!(items.iter().all(|&i| values[i as usize] == key));
+            }
+        }
+    }
 }
