@@ -1,30 +1,37 @@
 //! The large sections of a file (nodes, elements, data arrays) formatted in parallel: the
 //! items are cut into blocks of a fixed size, so the bytes do not depend on the thread count;
 //! a wave of blocks is formatted at once into buffers reused from wave to wave, and written
-//! in order by the calling thread while the pool formats the next wave. (Token by token through a `BufWriter`, binary MSH ran at a quarter of the disk's
-//! speed and ASCII at a seventh: docs/BENCHMARKS.md.)
+//! in order by the calling thread while the pool formats the next wave. (Written token by
+//! token through a `BufWriter`, one thread formatted and copied everything twice: MSH ran at
+//! a third to a sixth of this VM's disk, docs/BENCHMARKS.md.)
 
 use std::io::{self, Write};
 use std::ops::Range;
 
 use rayon::prelude::*;
 
-/// Items per block: a megabyte or two of output, so that a block goes past the writer's
-/// buffer (`BufWriter` copies smaller writes into its own first) and its task costs nothing.
-pub(super) const BLOCK: usize = 1 << 16;
+/// Bytes per block, about: past the writer's buffer (a `BufWriter` of 1 MiB copies smaller
+/// writes into itself first, larger ones go straight through), and far more work than a task.
+const BLOCK_BYTES: usize = 2 << 20;
+
+/// Every block starts at a multiple of this many items.
+pub(super) const ALIGN: usize = 64;
 
 /// Blocks per wave: two for each of two threads; the two waves in flight hold about 16 MB.
 const WAVE: usize = 4;
 
 /// Writes items `0..n` to `w`, `format(range, buf)` appending the bytes of the items in
-/// `range` to `buf`. A block starts at a multiple of [`BLOCK`]; a format that lays out lines
-/// by item index (so many values to a line) needs only that to stay the same as in one pass.
+/// `range` to `buf`, an item taking about `item_bytes` bytes (which sizes the blocks). Blocks
+/// start at multiples of [`ALIGN`]; a format that lays out lines by item index (so many
+/// values to a line) needs only that to stay the same as in one pass.
 pub(super) fn write_blocks<W: Write>(
     w: &mut W,
     n: usize,
+    item_bytes: usize,
     format: impl Fn(Range<usize>, &mut Vec<u8>) + Sync,
 ) -> io::Result<()> {
-    let blocks = n.div_ceil(BLOCK);
+    let block = (BLOCK_BYTES / item_bytes.max(1) / ALIGN).max(1) * ALIGN;
+    let blocks = n.div_ceil(block);
     // The blocks of wave `k` into `bufs`, formatted in parallel.
     let fill = |k: usize, bufs: &mut Vec<Vec<u8>>| {
         let first = k * WAVE;
@@ -32,7 +39,7 @@ pub(super) fn write_blocks<W: Write>(
         bufs.par_iter_mut().enumerate().for_each(|(j, buf)| {
             buf.clear();
             let b = first + j;
-            format(b * BLOCK..((b + 1) * BLOCK).min(n), buf);
+            format(b * block..((b + 1) * block).min(n), buf);
         });
     };
     let waves = blocks.div_ceil(WAVE);
@@ -57,99 +64,35 @@ pub(super) fn write_blocks<W: Write>(
     Ok(())
 }
 
-/// `00`, `01`, ..., `99`.
-const PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
-2021222324252627282930313233343536373839\
-4041424344454647484950515253545556575859\
-6061626364656667686970717273747576777879\
-8081828384858687888990919293949596979899";
-
-/// Writes `v` in decimal at the start of `out` (at least 20 bytes); returns its length.
-/// Four digits a step, as `itoa` does.
-#[inline]
-fn put_dec(out: &mut [u8], mut v: u64) -> usize {
-    let n = v.checked_ilog10().map_or(1, |l| l as usize + 1);
-    let mut end = n;
-    let mut pair = |end: usize, d: u64| {
-        let d = d as usize * 2;
-        out[end - 2..end].copy_from_slice(&PAIRS[d..d + 2]);
-    };
-    while v >= 10_000 {
-        let r = v % 10_000;
-        v /= 10_000;
-        pair(end, r % 100);
-        pair(end - 2, r / 100);
-        end -= 4;
-    }
-    if v >= 100 {
-        pair(end, v % 100);
-        v /= 100;
-        end -= 2;
-    }
-    if v >= 10 {
-        pair(end, v);
-    } else {
-        out[end - 1] = b'0' + v as u8;
-    }
-    n
-}
-
-/// The most values [`dec_line`] takes.
-const LINE_VALUES: usize = 4;
-
 /// Appends `v` in decimal.
 #[inline]
 pub(super) fn dec(buf: &mut Vec<u8>, v: u64) {
-    let mut digits = [0u8; 20];
-    let n = put_dec(&mut digits, v);
-    append(buf, &digits, n);
+    buf.extend_from_slice(itoa::Buffer::new().format(v).as_bytes());
 }
 
-/// Appends up to [`LINE_VALUES`] decimal values separated by spaces, then a newline: made
-/// on the stack and appended in one copy.
+/// Appends decimal values separated by spaces, then a newline.
 #[inline]
 pub(super) fn dec_line(buf: &mut Vec<u8>, values: &[u64]) {
-    debug_assert!(values.len() <= LINE_VALUES);
-    let mut line = [0u8; LINE_VALUES * 21];
-    let mut at = 0;
-    for (k, &v) in values.iter().take(LINE_VALUES).enumerate() {
+    for (k, &v) in values.iter().enumerate() {
         if k > 0 {
-            line[at] = b' ';
-            at += 1;
+            buf.push(b' ');
         }
-        at += put_dec(&mut line[at..], v);
+        dec(buf, v);
     }
-    line[at] = b'\n';
-    append(buf, &line, at + 1);
-}
-
-/// Appends `bytes[..n]`: the whole array and then a truncation, a copy of fixed size that
-/// the compiler inlines (a copy of `n` bytes would be a call to `memcpy` per number).
-#[inline]
-fn append<const N: usize>(buf: &mut Vec<u8>, bytes: &[u8; N], n: usize) {
-    let len = buf.len();
-    buf.extend_from_slice(bytes);
-    buf.truncate(len + n);
+    buf.push(b'\n');
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Numbers as `itoa` writes them, at every length.
+    /// A line as `format!` writes it.
     #[test]
-    fn decimals_are_itoa_s() {
-        let mut vs = vec![0, 1, 9, 10, 99, 100, 101, 999, 1000, u64::MAX, u64::MAX - 1];
-        vs.extend((0..64).map(|b| 1u64 << b));
-        vs.extend((1..20).map(|e| 10u64.pow(e) - 1));
-        vs.extend((1..20).map(|e| 10u64.pow(e)));
-        for v in vs {
-            let mut buf = b"x".to_vec();
-            dec(&mut buf, v);
-            assert_eq!(&buf[1..], itoa::Buffer::new().format(v).as_bytes());
-            let mut line = Vec::new();
+    fn a_line_is_its_values_and_a_newline() {
+        for v in [0, 9, 10, 12345, u64::MAX] {
+            let mut line = b"x".to_vec();
             dec_line(&mut line, &[v, 7, v, 0]);
-            assert_eq!(line, format!("{v} 7 {v} 0\n").into_bytes());
+            assert_eq!(line, format!("x{v} 7 {v} 0\n").into_bytes());
         }
     }
 
@@ -158,15 +101,17 @@ mod tests {
     #[test]
     fn blocks_write_what_one_pass_writes() {
         let line = |i: usize, buf: &mut Vec<u8>| dec_line(buf, &[i as u64, 3 * i as u64 + 1]);
+        // 16 bytes an item (about what the lines take): blocks of 2^17 items.
+        let block = BLOCK_BYTES / 16;
         for n in [
             0,
             1,
-            BLOCK - 1,
-            BLOCK,
-            BLOCK + 1,
-            WAVE * BLOCK,
-            WAVE * BLOCK + 7,
-            3 * WAVE * BLOCK - 1,
+            block - 1,
+            block,
+            block + 1,
+            WAVE * block,
+            WAVE * block + 7,
+            3 * WAVE * block - 1,
         ] {
             let mut want = Vec::new();
             (0..n).for_each(|i| line(i, &mut want));
@@ -177,7 +122,7 @@ mod tests {
                     .unwrap();
                 let mut got = Vec::new();
                 pool.install(|| {
-                    write_blocks(&mut got, n, |r, buf| r.for_each(|i| line(i, buf))).unwrap()
+                    write_blocks(&mut got, n, 16, |r, buf| r.for_each(|i| line(i, buf))).unwrap()
                 });
                 assert!(got == want, "n = {n}, {threads} threads");
             }

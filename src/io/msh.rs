@@ -266,7 +266,7 @@ impl Plan<'_> {
                 e.size(n)?;
                 e.nl()?;
                 let binary = e.binary;
-                write_blocks(e.w, n as usize, |r, buf| {
+                write_blocks(e.w, n as usize, 8, |r, buf| {
                     for i in r {
                         let tag = i as u64 + 1;
                         if binary {
@@ -277,17 +277,22 @@ impl Plan<'_> {
                     }
                 })?;
                 let vertices = &self.mesh.vertices;
-                write_blocks(e.w, vertices.len(), |r, buf| {
-                    for v in &vertices[r] {
-                        if binary {
-                            for c in [v[0], v[1], 0] {
-                                buf.extend_from_slice(&f64::from(c).to_le_bytes());
+                write_blocks(
+                    e.w,
+                    vertices.len(),
+                    if binary { 24 } else { 16 },
+                    |r, buf| {
+                        for v in &vertices[r] {
+                            if binary {
+                                for c in [v[0], v[1], 0] {
+                                    buf.extend_from_slice(&f64::from(c).to_le_bytes());
+                                }
+                            } else {
+                                dec_line(buf, &[v[0] as u64, v[1] as u64, 0]);
                             }
-                        } else {
-                            dec_line(buf, &[v[0] as u64, v[1] as u64, 0]);
                         }
-                    }
-                })?;
+                    },
+                )?;
             }
         }
         e.end("Nodes")
@@ -338,7 +343,7 @@ impl Plan<'_> {
                 e.size(items.len() as u64)?;
                 e.nl()?;
                 let binary = e.binary;
-                write_blocks(e.w, items.len(), |r, buf| {
+                write_blocks(e.w, items.len(), 8 * (k + 1), |r, buf| {
                     for &i in &items[r] {
                         let at = i as usize * k;
                         let mut row = [first + i as u64, 0, 0, 0];

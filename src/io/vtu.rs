@@ -2,7 +2,7 @@
 
 use std::io::{self, Write};
 
-use super::blocks::{dec, dec_line, write_blocks, BLOCK};
+use super::blocks::{dec, dec_line, write_blocks, ALIGN};
 use super::put_u64;
 use crate::mesh::Mesh;
 
@@ -12,7 +12,7 @@ const VTK_TRIANGLE: u8 = 5;
 /// Values per line in ASCII scalar arrays.
 const PER_LINE: usize = 16;
 // Each block of `write_blocks` starts a line.
-const _: () = assert!(BLOCK % PER_LINE == 0);
+const _: () = assert!(ALIGN % PER_LINE == 0);
 
 /// One data array: XML attributes and its size in bytes when binary.
 struct Array {
@@ -94,58 +94,75 @@ pub(super) fn write<W: Write>(mesh: &Mesh, binary: bool, w: &mut W) -> io::Resul
     w.write_all(b"</VTKFile>\n")
 }
 
-/// Array `k` in little-endian binary.
+/// Array `k` in little-endian binary, in one pass: nothing to format, so the pool would only
+/// compete with this thread's copies into the file (measured slower in parallel blocks).
 fn raw_array<W: Write>(mesh: &Mesh, k: usize, w: &mut W) -> io::Result<()> {
-    let (vs, ts, rs) = (&mesh.vertices, &mesh.triangles, &mesh.regions);
-    let le = |buf: &mut Vec<u8>, b: &[u8]| buf.extend_from_slice(b);
     match k {
-        0 => write_blocks(w, vs.len(), |r, buf| {
-            for v in &vs[r] {
-                for c in [f64::from(v[0]), f64::from(v[1]), 0.0] {
-                    le(buf, &c.to_le_bytes());
-                }
+        0 => {
+            for v in &mesh.vertices {
+                w.write_all(&f64::from(v[0]).to_le_bytes())?;
+                w.write_all(&f64::from(v[1]).to_le_bytes())?;
+                w.write_all(&0f64.to_le_bytes())?;
             }
-        }),
-        1 => write_blocks(w, ts.len(), |r, buf| {
-            ts[r]
-                .iter()
-                .for_each(|&v| le(buf, &i64::from(v).to_le_bytes()))
-        }),
-        2 => write_blocks(w, rs.len(), |r, buf| {
-            r.for_each(|i| le(buf, &(3 * (i as i64 + 1)).to_le_bytes()))
-        }),
-        3 => write_blocks(w, rs.len(), |r, buf| {
-            buf.resize(buf.len() + r.len(), VTK_TRIANGLE)
-        }),
-        _ => write_blocks(w, rs.len(), |r, buf| {
-            rs[r].iter().for_each(|&v| le(buf, &v.to_le_bytes()))
-        }),
+        }
+        1 => {
+            for &v in &mesh.triangles {
+                w.write_all(&i64::from(v).to_le_bytes())?;
+            }
+        }
+        2 => {
+            for i in 1..=mesh.regions.len() as i64 {
+                w.write_all(&(3 * i).to_le_bytes())?;
+            }
+        }
+        3 => {
+            // In chunks: one write per block of cells rather than per cell.
+            let block = [VTK_TRIANGLE; 4096];
+            let mut left = mesh.regions.len();
+            while left > 0 {
+                let m = left.min(block.len());
+                w.write_all(&block[..m])?;
+                left -= m;
+            }
+        }
+        _ => {
+            for &r in &mesh.regions {
+                w.write_all(&r.to_le_bytes())?;
+            }
+        }
     }
+    Ok(())
 }
 
 /// Array `k` in ASCII.
 fn ascii_array<W: Write>(mesh: &Mesh, k: usize, w: &mut W) -> io::Result<()> {
     let (vs, ts, rs) = (&mesh.vertices, &mesh.triangles, &mesh.regions);
     match k {
-        0 => write_blocks(w, vs.len(), |r, buf| {
+        0 => write_blocks(w, vs.len(), 16, |r, buf| {
             vs[r]
                 .iter()
                 .for_each(|v| dec_line(buf, &[v[0] as u64, v[1] as u64, 0]))
         }),
-        1 => write_blocks(w, ts.len() / 3, |r, buf| {
+        1 => write_blocks(w, ts.len() / 3, 24, |r, buf| {
             for t in ts[3 * r.start..3 * r.end].chunks_exact(3) {
                 dec_line(buf, &[t[0] as u64, t[1] as u64, t[2] as u64]);
             }
         }),
-        2 => rows(w, rs.len(), |i| 3 * (i as u64 + 1)),
-        3 => rows(w, rs.len(), |_| VTK_TRIANGLE as u64),
-        _ => rows(w, rs.len(), |i| rs[i] as u64),
+        2 => rows(w, rs.len(), 9, |i| 3 * (i as u64 + 1)),
+        3 => rows(w, rs.len(), 2, |_| VTK_TRIANGLE as u64),
+        _ => rows(w, rs.len(), 3, |i| rs[i] as u64),
     }
 }
 
-/// Scalars `value(0..n)`, [`PER_LINE`] to a line (the blocks start at multiples of it).
-fn rows<W: Write>(w: &mut W, n: usize, value: impl Fn(usize) -> u64 + Sync) -> io::Result<()> {
-    write_blocks(w, n, |r, buf| {
+/// Scalars `value(0..n)` of about `bytes` bytes each in ASCII, [`PER_LINE`] to a line (the
+/// blocks start at multiples of it).
+fn rows<W: Write>(
+    w: &mut W,
+    n: usize,
+    bytes: usize,
+    value: impl Fn(usize) -> u64 + Sync,
+) -> io::Result<()> {
+    write_blocks(w, n, bytes, |r, buf| {
         for i in r {
             if i % PER_LINE > 0 {
                 buf.push(b' ');
