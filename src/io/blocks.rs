@@ -1,9 +1,9 @@
-//! The large sections of a file (nodes, elements, data arrays) formatted in parallel: the
-//! items are cut into blocks of a fixed size, so the bytes do not depend on the thread count;
-//! a wave of blocks is formatted at once into buffers reused from wave to wave, and written
-//! in order by the calling thread while the pool formats the next wave. (Written token by
-//! token through a `BufWriter`, one thread formatted and copied everything twice: MSH ran at
-//! a third to a sixth of this VM's disk, docs/BENCHMARKS.md.)
+//! The large sections of an MSH file (nodes, elements) formatted in parallel: the items are
+//! cut into blocks of a fixed size, so the bytes do not depend on the thread count; a wave of
+//! blocks is formatted at once into buffers reused from wave to wave, and written in order by
+//! the calling thread while the pool formats the next wave. (Token by token through a
+//! `BufWriter`, MSH was written at a third to a sixth of this VM's disk speed. VTU's arrays,
+//! plainer, stay in one pass: in blocks they were no faster, docs/BENCHMARKS.md.)
 
 use std::io::{self, Write};
 use std::ops::Range;
@@ -14,23 +14,18 @@ use rayon::prelude::*;
 /// writes into itself first, larger ones go straight through), and far more work than a task.
 const BLOCK_BYTES: usize = 2 << 20;
 
-/// Every block starts at a multiple of this many items.
-pub(super) const ALIGN: usize = 64;
-
 /// Blocks per wave: two for each of two threads; the two waves in flight hold about 16 MB.
 const WAVE: usize = 4;
 
 /// Writes items `0..n` to `w`, `format(range, buf)` appending the bytes of the items in
-/// `range` to `buf`, an item taking about `item_bytes` bytes (which sizes the blocks). Blocks
-/// start at multiples of [`ALIGN`]; a format that lays out lines by item index (so many
-/// values to a line) needs only that to stay the same as in one pass.
+/// `range` to `buf`, an item taking about `item_bytes` bytes (which sizes the blocks).
 pub(super) fn write_blocks<W: Write>(
     w: &mut W,
     n: usize,
     item_bytes: usize,
     format: impl Fn(Range<usize>, &mut Vec<u8>) + Sync,
 ) -> io::Result<()> {
-    let block = (BLOCK_BYTES / item_bytes.max(1) / ALIGN).max(1) * ALIGN;
+    let block = (BLOCK_BYTES / item_bytes.max(1)).max(1);
     let blocks = n.div_ceil(block);
     // The blocks of wave `k` into `bufs`, formatted in parallel.
     let fill = |k: usize, bufs: &mut Vec<Vec<u8>>| {
@@ -66,7 +61,7 @@ pub(super) fn write_blocks<W: Write>(
 
 /// Appends `v` in decimal.
 #[inline]
-pub(super) fn dec(buf: &mut Vec<u8>, v: u64) {
+fn dec(buf: &mut Vec<u8>, v: u64) {
     buf.extend_from_slice(itoa::Buffer::new().format(v).as_bytes());
 }
 

@@ -2,7 +2,6 @@
 
 use std::io::{self, Write};
 
-use super::blocks::{dec, dec_line, write_blocks, ALIGN};
 use super::put_u64;
 use crate::mesh::Mesh;
 
@@ -11,8 +10,6 @@ const VTK_TRIANGLE: u8 = 5;
 
 /// Values per line in ASCII scalar arrays.
 const PER_LINE: usize = 16;
-// Each block of `write_blocks` starts a line.
-const _: () = assert!(ALIGN % PER_LINE == 0);
 
 /// One data array: XML attributes and its size in bytes when binary.
 struct Array {
@@ -94,8 +91,7 @@ pub(super) fn write<W: Write>(mesh: &Mesh, binary: bool, w: &mut W) -> io::Resul
     w.write_all(b"</VTKFile>\n")
 }
 
-/// Array `k` in little-endian binary, in one pass: nothing to format, so the pool would only
-/// compete with this thread's copies into the file (measured slower in parallel blocks).
+/// Array `k` in little-endian binary.
 fn raw_array<W: Write>(mesh: &Mesh, k: usize, w: &mut W) -> io::Result<()> {
     match k {
         0 => {
@@ -136,41 +132,49 @@ fn raw_array<W: Write>(mesh: &Mesh, k: usize, w: &mut W) -> io::Result<()> {
 
 /// Array `k` in ASCII.
 fn ascii_array<W: Write>(mesh: &Mesh, k: usize, w: &mut W) -> io::Result<()> {
-    let (vs, ts, rs) = (&mesh.vertices, &mesh.triangles, &mesh.regions);
     match k {
-        0 => write_blocks(w, vs.len(), 16, |r, buf| {
-            vs[r]
-                .iter()
-                .for_each(|v| dec_line(buf, &[v[0] as u64, v[1] as u64, 0]))
-        }),
-        1 => write_blocks(w, ts.len() / 3, 24, |r, buf| {
-            for t in ts[3 * r.start..3 * r.end].chunks_exact(3) {
-                dec_line(buf, &[t[0] as u64, t[1] as u64, t[2] as u64]);
+        0 => {
+            for v in &mesh.vertices {
+                put_u64(w, v[0] as u64)?;
+                w.write_all(b" ")?;
+                put_u64(w, v[1] as u64)?;
+                w.write_all(b" 0\n")?;
             }
-        }),
-        2 => rows(w, rs.len(), 9, |i| 3 * (i as u64 + 1)),
-        3 => rows(w, rs.len(), 2, |_| VTK_TRIANGLE as u64),
-        _ => rows(w, rs.len(), 3, |i| rs[i] as u64),
+            Ok(())
+        }
+        1 => {
+            for t in mesh.triangles.chunks_exact(3) {
+                put_u64(w, t[0] as u64)?;
+                w.write_all(b" ")?;
+                put_u64(w, t[1] as u64)?;
+                w.write_all(b" ")?;
+                put_u64(w, t[2] as u64)?;
+                w.write_all(b"\n")?;
+            }
+            Ok(())
+        }
+        2 => rows(w, (1..=mesh.regions.len() as u64).map(|i| 3 * i)),
+        3 => rows(w, mesh.regions.iter().map(|_| VTK_TRIANGLE as u64)),
+        _ => rows(w, mesh.regions.iter().map(|&r| r as u64)),
     }
 }
 
-/// Scalars `value(0..n)` of about `bytes` bytes each in ASCII, [`PER_LINE`] to a line (the
-/// blocks start at multiples of it).
-fn rows<W: Write>(
-    w: &mut W,
-    n: usize,
-    bytes: usize,
-    value: impl Fn(usize) -> u64 + Sync,
-) -> io::Result<()> {
-    write_blocks(w, n, bytes, |r, buf| {
-        for i in r {
-            if i % PER_LINE > 0 {
-                buf.push(b' ');
-            }
-            dec(buf, value(i));
-            if i % PER_LINE == PER_LINE - 1 || i + 1 == n {
-                buf.push(b'\n');
-            }
+/// Scalars, [`PER_LINE`] to a line.
+fn rows<W: Write>(w: &mut W, values: impl Iterator<Item = u64>) -> io::Result<()> {
+    let mut col = 0;
+    for v in values {
+        if col > 0 {
+            w.write_all(b" ")?;
         }
-    })
+        put_u64(w, v)?;
+        col += 1;
+        if col == PER_LINE {
+            w.write_all(b"\n")?;
+            col = 0;
+        }
+    }
+    if col > 0 {
+        w.write_all(b"\n")?;
+    }
+    Ok(())
 }
