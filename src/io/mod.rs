@@ -3,8 +3,9 @@
 //!
 //! Every writer streams from the mesh's flat buffers through one large [`BufWriter`]: no
 //! allocation per triangle (only a few index arrays per mesh, to group triangles by region and
-//! edges by tag), integers formatted with [`itoa`]. The output is a pure function of the mesh
-//! and the layout: writing the same mesh twice gives the same bytes.
+//! edges by tag), integers formatted with [`itoa`]; MSH's nodes and elements are formatted in
+//! parallel blocks (`blocks.rs`). The output is a pure function of the mesh and the layout:
+//! writing the same mesh twice, on any number of threads, gives the same bytes.
 //!
 //! [`write_mesh_file`] never leaves a partial file behind: it writes a temporary file in the
 //! target's directory and renames it over the target only once everything has been written and
