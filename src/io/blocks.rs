@@ -15,48 +15,76 @@ use rayon::prelude::*;
 const BLOCK_BYTES: usize = 2 << 20;
 
 /// Blocks per wave: two for each of two threads; the two waves in flight hold about 16 MB.
+/// A section of fewer blocks is formatted on the calling thread.
 const WAVE: usize = 4;
 
-/// Writes items `0..n` to `w`, `format(range, buf)` appending the bytes of the items in
-/// `range` to `buf`, an item taking about `item_bytes` bytes (which sizes the blocks).
-pub(super) fn write_blocks<W: Write>(
-    w: &mut W,
-    n: usize,
-    item_bytes: usize,
-    format: impl Fn(Range<usize>, &mut Vec<u8>) + Sync,
-) -> io::Result<()> {
-    let block = (BLOCK_BYTES / item_bytes.max(1)).max(1);
-    let blocks = n.div_ceil(block);
-    // The blocks of wave `k` into `bufs`, formatted in parallel.
-    let fill = |k: usize, bufs: &mut Vec<Vec<u8>>| {
-        let first = k * WAVE;
-        bufs.resize_with(WAVE.min(blocks - first), Vec::new);
-        bufs.par_iter_mut().enumerate().for_each(|(j, buf)| {
-            buf.clear();
-            let b = first + j;
-            format(b * block..((b + 1) * block).min(n), buf);
-        });
-    };
-    let waves = blocks.div_ceil(WAVE);
-    let (mut ready, mut next) = (Vec::new(), Vec::new());
-    if waves > 0 {
-        fill(0, &mut ready);
-    }
-    for k in 0..waves {
-        // This thread writes wave k while the pool formats wave k + 1 (`w` stays here).
-        let mut written = Ok(());
-        rayon::in_place_scope(|s| {
-            if k + 1 < waves {
-                let next = &mut next;
-                let fill = &fill;
-                s.spawn(move |_| fill(k + 1, next));
+/// Bytes per piece of a section formatted on the calling thread, about.
+const SMALL_BYTES: usize = 32 << 10;
+
+/// The buffers of [`Blocks::write`], kept across the sections of one file: a buffer that
+/// grew for one section serves the next (fresh ones, mapped and unmapped each time, made a
+/// batch of small boards a fifth slower).
+#[derive(Default)]
+pub(super) struct Blocks {
+    ready: Vec<Vec<u8>>,
+    next: Vec<Vec<u8>>,
+}
+
+impl Blocks {
+    /// Writes items `0..n` to `w`, `format(range, buf)` appending the bytes of the items in
+    /// `range` to `buf`, an item taking about `item_bytes` bytes (which sizes the blocks). A
+    /// section of less than a wave is formatted on this thread.
+    pub(super) fn write<W: Write>(
+        &mut self,
+        w: &mut W,
+        n: usize,
+        item_bytes: usize,
+        format: impl Fn(Range<usize>, &mut Vec<u8>) + Sync,
+    ) -> io::Result<()> {
+        let block = (BLOCK_BYTES / item_bytes.max(1)).max(1);
+        let blocks = n.div_ceil(block);
+        let Blocks { ready, next } = self;
+        if blocks < WAVE {
+            // Less than a wave: on this thread, in pieces that a buffer of the heap holds
+            // (a batch of small boards would otherwise fault in fresh pages for every file).
+            let piece = (SMALL_BYTES / item_bytes.max(1)).max(1);
+            ready.resize_with(1, Vec::new);
+            let buf = &mut ready[0];
+            for start in (0..n).step_by(piece) {
+                buf.clear();
+                format(start..(start + piece).min(n), buf);
+                w.write_all(buf)?;
             }
-            written = ready.iter().try_for_each(|buf| w.write_all(buf));
-        });
-        written?;
-        std::mem::swap(&mut ready, &mut next);
+            return Ok(());
+        }
+        // The blocks of wave `k` into `bufs`, formatted in parallel.
+        let fill = |k: usize, bufs: &mut Vec<Vec<u8>>| {
+            let first = k * WAVE;
+            bufs.resize_with(WAVE.min(blocks - first), Vec::new);
+            bufs.par_iter_mut().enumerate().for_each(|(j, buf)| {
+                buf.clear();
+                let b = first + j;
+                format(b * block..((b + 1) * block).min(n), buf);
+            });
+        };
+        let waves = blocks.div_ceil(WAVE);
+        fill(0, ready);
+        for k in 0..waves {
+            // This thread writes wave k while the pool formats wave k + 1 (`w` stays here).
+            let mut written = Ok(());
+            rayon::in_place_scope(|s| {
+                if k + 1 < waves {
+                    let next = &mut *next;
+                    let fill = &fill;
+                    s.spawn(move |_| fill(k + 1, next));
+                }
+                written = ready.iter().try_for_each(|buf| w.write_all(buf));
+            });
+            written?;
+            std::mem::swap(ready, next);
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 /// Appends `v` in decimal.
@@ -115,11 +143,19 @@ mod tests {
                     .num_threads(threads)
                     .build()
                     .unwrap();
-                let mut got = Vec::new();
+                let (mut got, mut blocks) = (Vec::new(), Blocks::default());
                 pool.install(|| {
-                    write_blocks(&mut got, n, 16, |r, buf| r.for_each(|i| line(i, buf))).unwrap()
+                    // Twice through the same buffers, as the sections of one file go.
+                    for _ in 0..2 {
+                        blocks
+                            .write(&mut got, n, 16, |r, buf| r.for_each(|i| line(i, buf)))
+                            .unwrap()
+                    }
                 });
-                assert!(got == want, "n = {n}, {threads} threads");
+                assert!(
+                    got == [&want[..], &want[..]].concat(),
+                    "n = {n}, {threads} threads"
+                );
             }
         }
     }

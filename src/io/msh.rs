@@ -4,7 +4,7 @@ use std::io::{self, Write};
 
 use rayon::prelude::*;
 
-use super::blocks::{dec_line, write_blocks};
+use super::blocks::{dec_line, Blocks};
 use super::{put_u64, stream_error, Groups};
 use crate::error::Error;
 use crate::layout::geom::Layout;
@@ -66,7 +66,11 @@ pub(super) fn write<W: Write>(
         curve_names,
         node_entity,
     };
-    let mut e = Enc { w, binary };
+    let mut e = Enc {
+        w,
+        binary,
+        blocks: Blocks::default(),
+    };
     plan.emit(&mut e).map_err(stream_error)
 }
 
@@ -88,6 +92,8 @@ struct Plan<'a> {
 struct Enc<'w, W: Write> {
     w: &'w mut W,
     binary: bool,
+    /// For the large sections.
+    blocks: Blocks,
 }
 
 impl<W: Write> Enc<'_, W> {
@@ -266,7 +272,7 @@ impl Plan<'_> {
                 e.size(n)?;
                 e.nl()?;
                 let binary = e.binary;
-                write_blocks(e.w, n as usize, 8, |r, buf| {
+                e.blocks.write(e.w, n as usize, 8, |r, buf| {
                     for i in r {
                         let tag = i as u64 + 1;
                         if binary {
@@ -277,7 +283,7 @@ impl Plan<'_> {
                     }
                 })?;
                 let vertices = &self.mesh.vertices;
-                write_blocks(
+                e.blocks.write(
                     e.w,
                     vertices.len(),
                     if binary { 24 } else { 16 },
@@ -343,7 +349,7 @@ impl Plan<'_> {
                 e.size(items.len() as u64)?;
                 e.nl()?;
                 let binary = e.binary;
-                write_blocks(e.w, items.len(), 8 * (k + 1), |r, buf| {
+                e.blocks.write(e.w, items.len(), 8 * (k + 1), |r, buf| {
                     for &i in &items[r] {
                         let at = i as usize * k;
                         let mut row = [first + i as u64, 0, 0, 0];
