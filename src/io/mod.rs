@@ -184,6 +184,12 @@ impl Format {
 /// [`SVG_MAX_TRIANGLES`] triangles are drawn as an outline only: no triangles, just the input
 /// boundaries, the border and a note (an XML comment and a `<text>`) saying so.
 ///
+/// # Threads
+///
+/// The large sections of an MSH file (nodes, elements) are formatted on the current rayon
+/// pool (the global one when called outside any) while the calling thread writes; `w` stays
+/// on the calling thread. The bytes are the same on any number of threads.
+///
 /// ```
 /// use mortonmesh::{write_mesh, Feature, Format, Layout, Mesh, Polygon};
 /// let pad = Feature { name: "pad".into(), material: 1, polygons: vec![Polygon::rect(1, 1, 3, 2)] };
