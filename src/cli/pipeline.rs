@@ -600,8 +600,7 @@ impl BenchReport {
                 "validate" if s.validate_beside => {
                     "  (on its own thread, beside build and balance)"
                 }
-                "parse" if s.kicad_import && s.validate > 0.0 => "  (the KiCad import)",
-                "parse" if s.kicad_import => "  (the KiCad import, its check included)",
+                "parse" if s.kicad_import => "  (the KiCad import)",
                 _ => "",
             };
             out += &format!(

@@ -351,19 +351,20 @@ impl Groups {
     /// its own piece of the group (the pieces of one group in the parts' order).
     fn new(values: &[u32]) -> Groups {
         const PART: usize = 1 << 16;
-        let counts: Vec<BTreeMap<u32, usize>> = values
+        // Per part, (key, count) by key.
+        let counts: Vec<Vec<(u32, usize)>> = values
             .par_chunks(PART)
             .map(|part| {
                 let mut c = BTreeMap::new();
                 for run in part.chunk_by(|a, b| a == b) {
                     *c.entry(run[0]).or_insert(0) += run.len();
                 }
-                c
+                c.into_iter().collect()
             })
             .collect();
         let mut total: BTreeMap<u32, usize> = BTreeMap::new();
         for c in &counts {
-            for (&k, &n) in c {
+            for &(k, n) in c {
                 *total.entry(k).or_insert(0) += n;
             }
         }
@@ -378,9 +379,9 @@ impl Groups {
         let mut cursor = starts[..keys.len()].to_vec();
         let mut at: Vec<(usize, usize, usize)> = Vec::new();
         for (p, c) in counts.iter().enumerate() {
-            for (k, &n) in c {
+            for &(k, n) in c {
                 // Every part's key is a key.
-                let g = keys.binary_search(k).unwrap_or(0);
+                let g = keys.binary_search(&k).unwrap_or(0);
                 at.push((cursor[g], n, p));
                 cursor[g] += n;
             }
@@ -401,17 +402,15 @@ impl Groups {
             .zip(counts.par_iter())
             .enumerate()
             .for_each(|(p, ((mut pieces, part), c))| {
-                let slot: BTreeMap<u32, usize> =
-                    c.keys().enumerate().map(|(j, &k)| (k, j)).collect();
-                let mut filled = vec![0usize; pieces.len()];
                 let mut i = p * PART;
                 for run in part.chunk_by(|a, b| a == b) {
-                    let s = slot.get(&run[0]).copied().unwrap_or(0);
-                    let f = filled[s];
-                    for (d, i) in pieces[s][f..f + run.len()].iter_mut().zip(i..) {
+                    // Every run's key is one of the part's; its piece shrinks as it fills.
+                    let s = c.binary_search_by_key(&run[0], |&(k, _)| k).unwrap_or(0);
+                    let (head, tail) = std::mem::take(&mut pieces[s]).split_at_mut(run.len());
+                    for (d, i) in head.iter_mut().zip(i..) {
                         *d = i as u32;
                     }
-                    filled[s] += run.len();
+                    pieces[s] = tail;
                     i += run.len();
                 }
             });

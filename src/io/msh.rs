@@ -273,14 +273,7 @@ impl Plan<'_> {
                 e.nl()?;
                 let binary = e.binary;
                 e.blocks.write(e.w, n as usize, 8, |r, buf| {
-                    for i in r {
-                        let tag = i as u64 + 1;
-                        if binary {
-                            buf.extend_from_slice(&tag.to_le_bytes());
-                        } else {
-                            dec_line(buf, &[tag]);
-                        }
-                    }
+                    r.for_each(|i| sizes_line(buf, binary, &[i as u64 + 1]));
                 })?;
                 let vertices = &self.mesh.vertices;
                 e.blocks.write(
@@ -356,18 +349,24 @@ impl Plan<'_> {
                         for (slot, &v) in row[1..].iter_mut().zip(&nodes[at..at + k]) {
                             *slot = v as u64 + 1;
                         }
-                        if binary {
-                            row[..=k]
-                                .iter()
-                                .for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
-                        } else {
-                            dec_line(buf, &row[..=k]);
-                        }
+                        sizes_line(buf, binary, &row[..=k]);
                     }
                 })?;
             }
         }
         e.end("Elements")
+    }
+}
+
+/// One line of `size_t` values into a block, as [`Enc::size`], [`Enc::sp`] and [`Enc::nl`]
+/// write them: little-endian in binary, else decimal.
+fn sizes_line(buf: &mut Vec<u8>, binary: bool, values: &[u64]) {
+    if binary {
+        values
+            .iter()
+            .for_each(|v| buf.extend_from_slice(&v.to_le_bytes()));
+    } else {
+        dec_line(buf, values);
     }
 }
 
