@@ -385,10 +385,19 @@ impl Ctx<'_> {
                 for (i, label) in (first..end).zip(&labs[first..end]) {
                     let cell = this.cell(i, &mut c);
                     let before = out.nt;
-                    if this.domain {
-                        this.fill_leaf::<true>(i, cell, vbase, *label, &material, shift, &mut out);
+                    let plain = cell.is_none() && this.flags[i] == 0;
+                    if !this.domain {
+                        if plain {
+                            this.fill_plain::<false>(i, vbase, material(*label), shift, &mut out);
+                        } else {
+                            this.fill_leaf::<false>(
+                                i, cell, vbase, *label, &material, shift, &mut out,
+                            );
+                        }
+                    } else if plain && this.dleaf[i] == LeafDomain::inside_packed(0) {
+                        this.fill_plain::<true>(i, vbase, material(*label), shift, &mut out);
                     } else {
-                        this.fill_leaf::<false>(i, cell, vbase, *label, &material, shift, &mut out);
+                        this.fill_leaf::<true>(i, cell, vbase, *label, &material, shift, &mut out);
                     }
                     if out.nt > before {
                         ls[leaf] = (toff[ci] + before) as u32;
@@ -498,6 +507,49 @@ impl Ctx<'_> {
             ],
             centre: self.steiner(i).then(|| mine(own::CENTRE)),
         }
+    }
+
+    /// [`Ctx::fill_leaf`] for the commonest leaf, about two in five on a board: no boundary
+    /// record, no finer side, no side on the border of Q, and (with a domain) it and its
+    /// neighbours across E and N wholly inside. It numbers at most its SW corner and is two
+    /// triangles with no boundary edge; its other corners are its E, N and NE owners' SW
+    /// corners or side midpoints, picked as in [`Ctx::vertices_by`], whose general case costs
+    /// such a leaf about twice the instructions.
+    #[inline]
+    fn fill_plain<const DOMAIN: bool>(
+        &self,
+        i: usize,
+        vbase: &[u32],
+        region: u32,
+        shift: u32,
+        out: &mut Out<'_>,
+    ) {
+        let k = self.leaves[i];
+        if self.vmask_of::<DOMAIN>(i) & own::SW != 0 {
+            out.vertex(k.x() >> shift, k.y() >> shift);
+        }
+        let (east, north) = (self.east[i], self.north[i]);
+        let at = |o: u32, bit: u8| self.index::<DOMAIN>(o, bit, vbase);
+        let at_ne = || {
+            let o = self.north[east as usize];
+            at(o, self.bit_at_ne(o, k))
+        };
+        let coarser = |j: u32| self.leaves[j as usize].level() < k.level();
+        // A coarser east leaf has this leaf's SE corner (an upper child's) or NE corner (a
+        // lower child's) as its W midpoint.
+        let (se, ne) = match (coarser(east), k.child_index() & 2 != 0) {
+            (true, false) => (at(east, own::SW), at(east, own::W_MID)),
+            (true, true) => (at(east, own::W_MID), at_ne()),
+            (false, _) => (at(east, own::SW), at_ne()),
+        };
+        let nw = if coarser(north) && k.child_index() & 1 != 0 {
+            at(north, own::S_MID)
+        } else {
+            at(north, own::SW)
+        };
+        let sw = vbase[i];
+        out.tri(sw, se, ne, region);
+        out.tri(sw, ne, nw, region);
     }
 
     #[allow(clippy::too_many_arguments)]
