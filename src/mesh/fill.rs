@@ -385,17 +385,24 @@ impl Ctx<'_> {
                 for (i, label) in (first..end).zip(&labs[first..end]) {
                     let cell = this.cell(i, &mut c);
                     let before = out.nt;
-                    let plain = cell.is_none() && this.flags[i] == 0;
+                    let plain = cell.is_none_or(|c| c.diag == 0) && this.flags[i] == 0;
                     if !this.domain {
                         if plain {
-                            this.fill_plain::<false>(i, vbase, material(*label), shift, &mut out);
+                            this.fill_plain::<false>(
+                                i,
+                                cell,
+                                vbase,
+                                material(*label),
+                                shift,
+                                &mut out,
+                            );
                         } else {
                             this.fill_leaf::<false>(
                                 i, cell, vbase, *label, &material, shift, &mut out,
                             );
                         }
                     } else if plain && this.dleaf[i] == LeafDomain::inside_packed(0) {
-                        this.fill_plain::<true>(i, vbase, material(*label), shift, &mut out);
+                        this.fill_plain::<true>(i, cell, vbase, material(*label), shift, &mut out);
                     } else {
                         this.fill_leaf::<true>(i, cell, vbase, *label, &material, shift, &mut out);
                     }
@@ -509,16 +516,18 @@ impl Ctx<'_> {
         }
     }
 
-    /// [`Ctx::fill_leaf`] for the commonest leaf, about two in five on a board: no boundary
-    /// record, no finer side, no side on the border of Q, and (with a domain) it and its
-    /// neighbours across E and N wholly inside. It numbers at most its SW corner and is two
-    /// triangles with no boundary edge; its other corners are its E, N and NE owners' SW
-    /// corners or side midpoints, picked as in [`Ctx::vertices_by`], whose general case costs
-    /// such a leaf about twice the instructions.
+    /// [`Ctx::fill_leaf`] for the commonest leaves, three in four on a board: no diagonal in
+    /// its boundary record if it has one, no finer side, no side on the border of Q, and (with
+    /// a domain) it and its neighbours across E and N wholly inside. Such a leaf numbers at
+    /// most its SW corner, is two triangles, and has boundary edges only where its record puts
+    /// them on its S or W side; its other corners are its E, N and NE owners' SW corners or
+    /// side midpoints, picked as in [`Ctx::vertices_by`], whose general case costs such a leaf
+    /// about twice the instructions.
     #[inline]
     fn fill_plain<const DOMAIN: bool>(
         &self,
         i: usize,
+        cell: Option<&CellInfo>,
         vbase: &[u32],
         region: u32,
         shift: u32,
@@ -550,6 +559,15 @@ impl Ctx<'_> {
         let sw = vbase[i];
         out.tri(sw, se, ne, region);
         out.tri(sw, ne, nw, region);
+        if let Some(c) = cell {
+            // As `emit_leaf` writes them: its N and E sides are another cell's S and W.
+            if c.sides[S] != 0 {
+                out.edge(sw, se, c.sides[S] >> 1);
+            }
+            if c.sides[W] != 0 {
+                out.edge(nw, sw, c.sides[W] >> 1);
+            }
+        }
     }
 
     #[allow(clippy::too_many_arguments)]
