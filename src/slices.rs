@@ -40,6 +40,11 @@ pub(crate) fn filled<T: Copy + Send + Sync>(n: usize, value: T) -> Vec<T> {
 /// of all-zero bytes, so that they are the allocator's zeroed pages, not touched yet: the
 /// pass's writes are their first touch), advised onto huge pages; else the allocation it
 /// has, the old contents left as they are (no pass over them).
+///
+/// `T` must be a primitive or an array of them: only for those does `vec!` ask the allocator
+/// for zeroed memory. For another type (even a newtype of `u64` such as `Key`) it writes every
+/// element on this thread, 4 KiB pages faulted in one by one before the huge-page advice: on
+/// the balance's leaves that made the balance 1.3× and the fill 2× slower (measured, dropped).
 pub(crate) fn for_overwrite<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
     if v.capacity() < n {
         *v = vec![zero; n];
