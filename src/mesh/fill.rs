@@ -398,13 +398,28 @@ impl Ctx<'_> {
                             );
                         } else {
                             this.fill_leaf::<false>(
-                                i, cell, vbase, *label, &material, shift, &mut out,
+                                i, cell, vbase, *label, &material, shift, &mut out, None,
                             );
                         }
-                    } else if plain && this.dleaf[i] == LeafDomain::inside_packed(0) {
+                    } else if let Some(d) = this.leaf_domain(i) {
+                        this.fill_leaf::<true>(
+                            i,
+                            cell,
+                            vbase,
+                            *label,
+                            &material,
+                            shift,
+                            &mut out,
+                            Some(&d),
+                        );
+                    } else if plain {
                         this.fill_plain::<true>(i, cell, vbase, material(*label), shift, &mut out);
                     } else {
-                        this.fill_leaf::<true>(i, cell, vbase, *label, &material, shift, &mut out);
+                        // Inside, with its E and N neighbours: as without a domain, but with
+                        // the vertex ranks among those the domain keeps.
+                        this.fill_leaf::<true>(
+                            i, cell, vbase, *label, &material, shift, &mut out, None,
+                        );
                     }
                     if out.nt > before {
                         ls[leaf] = (toff[ci] + before) as u32;
@@ -570,6 +585,9 @@ impl Ctx<'_> {
         }
     }
 
+    /// Leaf `i`'s vertices, triangles and boundary edges, with its vertex ranks among those
+    /// kept by a domain if `DOMAIN`, and `dom`, what the domain does at the leaf (see
+    /// [`Ctx::leaf_domain`]), if anything.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn fill_leaf<const DOMAIN: bool>(
@@ -581,6 +599,7 @@ impl Ctx<'_> {
         material: &impl Fn(u32) -> u32,
         shift: u32,
         out: &mut Out<'_>,
+        dom: Option<&LeafDomain>,
     ) {
         let k = self.leaves[i];
         // In grid units (a leaf with a Steiner centre is at least two units wide).
@@ -612,8 +631,7 @@ impl Ctx<'_> {
             |bit| base + self.rank::<DOMAIN>(i, bit),
             |o, bit| self.index::<DOMAIN>(o, bit, vbase),
         );
-        let dom = if DOMAIN { self.leaf_domain(i) } else { None };
-        emit_leaf(&vertices, f, cell, label, material, dom.as_ref(), out);
+        emit_leaf(&vertices, f, cell, label, material, dom, out);
     }
 }
 
