@@ -175,17 +175,12 @@ impl Ctx<'_> {
         dom: Option<&LeafDomain>,
     ) -> (u32, u32) {
         let f = self.flags[i];
-        let copper_edges =
-            cell.map_or(0, |c| input_sides(c, f).count_ones() + (c.diag != 0) as u32);
+        let copper_edges = cell.map_or(0, |c| pop(input_sides(c, f)) + (c.diag != 0) as u32);
         if let Some(d) = dom {
             return self.domain_counts(i, cell, d, copper_edges);
         }
-        let tris = if self.steiner(i) {
-            4 + (f & 15).count_ones()
-        } else {
-            2
-        };
-        (tris, (f >> 4).count_ones() + copper_edges)
+        let tris = if self.steiner(i) { 4 + pop(f & 15) } else { 2 };
+        (tris, pop(f >> 4) + copper_edges)
     }
 
     /// (triangles, boundary edges) of leaf `i` inside the domain, as the emitter writes them.
@@ -205,7 +200,7 @@ impl Ctx<'_> {
         } else if inside(S) == 0 {
             0
         } else if self.steiner(i) {
-            4 + (f & 15).count_ones()
+            4 + pop(f & 15)
         } else {
             2
         };
