@@ -95,7 +95,11 @@ impl<'a> Records<'a> {
             *c += 1;
         }
         let r = self.cells.get(*c)?;
-        (r.key == leaf || self.containing && leaf.contains(r.key)).then_some(r)
+        // Past a record once it is found, so that for the next leaf the loop above does not
+        // iterate (its exit would be a branch mispredicted about once per record).
+        let hit = r.key == leaf || self.containing && leaf.contains(r.key);
+        *c += hit as usize;
+        hit.then_some(r)
     }
 
     /// The record of a unit leaf cut by a diagonal.
