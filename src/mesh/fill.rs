@@ -331,7 +331,6 @@ impl Ctx<'_> {
         let materials: Vec<u32> = std::iter::once(0)
             .chain(layout.features().iter().map(|f| f.material))
             .collect();
-        let material = |lab: u32| materials[lab as usize];
         mesh.size_log2 = layout.size_log2();
         for_overwrite(&mut mesh.vertices, nv, [0; 2]);
         for_overwrite(&mut mesh.triangles, 3 * nt, 0);
@@ -359,7 +358,12 @@ impl Ctx<'_> {
             .zip(ls)
             .collect();
         for (w, wave) in parts.chunks_mut(WAVE).enumerate() {
-            let (this, vbase, labs) = (&*self, &plan.vbase, &labels[..]);
+            let (this, labs) = (&*self, &labels[..]);
+            let sh = Shared {
+                vbase: &plan.vbase,
+                materials: &materials,
+                shift,
+            };
             wave.par_iter_mut().enumerate().for_each(|(j, part)| {
                 let (((((vs, ts), rs), bs), bt), ls) = part;
                 let ci = w * WAVE + j;
@@ -383,38 +387,18 @@ impl Ctx<'_> {
                     let plain = cell.is_none_or(|c| c.diag == 0) && this.flags[i] == 0;
                     if !this.domain {
                         if plain {
-                            this.fill_plain::<false>(
-                                i,
-                                cell,
-                                vbase,
-                                material(*label),
-                                shift,
-                                &mut out,
-                            );
+                            this.fill_plain::<false>(i, cell, *label, &sh, &mut out);
                         } else {
-                            this.fill_leaf::<false>(
-                                i, cell, vbase, *label, &material, shift, &mut out, None,
-                            );
+                            this.fill_leaf::<false>(i, cell, *label, &sh, &mut out, None);
                         }
                     } else if let Some(d) = this.leaf_domain(i) {
-                        this.fill_leaf::<true>(
-                            i,
-                            cell,
-                            vbase,
-                            *label,
-                            &material,
-                            shift,
-                            &mut out,
-                            Some(&d),
-                        );
+                        this.fill_leaf::<true>(i, cell, *label, &sh, &mut out, Some(&d));
                     } else if plain {
-                        this.fill_plain::<true>(i, cell, vbase, material(*label), shift, &mut out);
+                        this.fill_plain::<true>(i, cell, *label, &sh, &mut out);
                     } else {
                         // Inside, with its E and N neighbours: as without a domain, but with
                         // the vertex ranks among those the domain keeps.
-                        this.fill_leaf::<true>(
-                            i, cell, vbase, *label, &material, shift, &mut out, None,
-                        );
+                        this.fill_leaf::<true>(i, cell, *label, &sh, &mut out, None);
                     }
                     if out.nt > before {
                         ls[leaf] = (toff[ci] + before) as u32;
@@ -438,19 +422,21 @@ impl Ctx<'_> {
         }
     }
 
-    /// The bit of leaf `k`'s NE corner among the vertices of leaf `o`, which holds the cell
-    /// north-east of it: `o`'s SW corner if `o` is no larger than `k` (the corner is on `o`'s
-    /// grid), else its SW corner or the midpoint of its S or W side (compared on the Morton
-    /// lanes with the same-size quadrant north-east of `k`, which exists: this is asked only
-    /// where neither the E nor the N side of `k` is on the border of Q).
+    /// The owner `o` of leaf `k`'s NE corner, the leaf north of leaf `e` (the one holding the
+    /// cell just east of `k`'s NE corner, below it), and the corner's bit among `o`'s
+    /// vertices: `o`'s SW corner if `o` is no larger than `k` (the corner is on `o`'s grid),
+    /// else its SW corner or the midpoint of its S or W side (compared on the Morton lanes
+    /// with the same-size quadrant north-east of `k`, which exists: this is asked only where
+    /// neither the E nor the N side of `k` is on the border of Q).
     #[inline]
-    fn bit_at_ne(&self, o: u32, k: Key) -> u8 {
+    fn ne_owner(&self, e: u32, k: Key) -> (u32, u8) {
+        let o = self.north[e as usize];
         let ko = self.leaves[o as usize];
         if ko.level() >= k.level() {
-            return own::SW;
+            return (o, own::SW);
         }
         let v = k.neighbour(Dir::NE).unwrap_or(k);
-        if ko.same_y(v) {
+        let bit = if ko.same_y(v) {
             if ko.same_x(v) {
                 own::SW
             } else {
@@ -458,7 +444,8 @@ impl Ctx<'_> {
             }
         } else {
             own::W_MID
-        }
+        };
+        (o, bit)
     }
 
     /// Leaf `i`'s vertices, each named by `mine(bit)` if the leaf owns it, else by
@@ -503,14 +490,14 @@ impl Ctx<'_> {
             (false, true) => theirs(if finer(E) { e_mid() } else { east }, own::NW),
             (false, false) => {
                 if level(east) > k.level() {
-                    let o = self.north[e_mid() as usize];
-                    theirs(o, self.bit_at_ne(o, k))
+                    let (o, bit) = self.ne_owner(e_mid(), k);
+                    theirs(o, bit)
                 } else if level(east) < k.level() && !ly {
                     // A coarser east leaf whose W midpoint is this corner.
                     theirs(east, own::W_MID)
                 } else {
-                    let o = self.north[east as usize];
-                    theirs(o, self.bit_at_ne(o, k))
+                    let (o, bit) = self.ne_owner(east, k);
+                    theirs(o, bit)
                 }
             }
         };
@@ -538,11 +525,11 @@ impl Ctx<'_> {
         &self,
         i: usize,
         cell: Option<&CellInfo>,
-        vbase: &[u32],
-        region: u32,
-        shift: u32,
+        label: u32,
+        sh: &Shared<'_>,
         out: &mut Out<'_>,
     ) {
+        let (vbase, shift) = (sh.vbase, sh.shift);
         let k = self.leaves[i];
         if self.vmask_of::<DOMAIN>(i) & own::SW != 0 {
             out.vertex(k.x() >> shift, k.y() >> shift);
@@ -550,8 +537,8 @@ impl Ctx<'_> {
         let (east, north) = (self.east[i], self.north[i]);
         let at = |o: u32, bit: u8| self.index::<DOMAIN>(o, bit, vbase);
         let at_ne = || {
-            let o = self.north[east as usize];
-            at(o, self.bit_at_ne(o, k))
+            let (o, bit) = self.ne_owner(east, k);
+            at(o, bit)
         };
         let coarser = |j: u32| self.leaves[j as usize].level() < k.level();
         // A coarser east leaf has this leaf's SE corner (an upper child's) or NE corner (a
@@ -566,7 +553,7 @@ impl Ctx<'_> {
         } else {
             at(north, own::SW)
         };
-        let sw = vbase[i];
+        let (sw, region) = (vbase[i], sh.material(label));
         out.tri(sw, se, ne, region);
         out.tri(sw, ne, nw, region);
         if let Some(c) = cell {
@@ -583,19 +570,17 @@ impl Ctx<'_> {
     /// Leaf `i`'s vertices, triangles and boundary edges, with its vertex ranks among those
     /// kept by a domain if `DOMAIN`, and `dom`, what the domain does at the leaf (see
     /// [`Ctx::leaf_domain`]), if anything.
-    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn fill_leaf<const DOMAIN: bool>(
         &self,
         i: usize,
         cell: Option<&CellInfo>,
-        vbase: &[u32],
         label: u32,
-        material: &impl Fn(u32) -> u32,
-        shift: u32,
+        sh: &Shared<'_>,
         out: &mut Out<'_>,
         dom: Option<&LeafDomain>,
     ) {
+        let (vbase, shift) = (sh.vbase, sh.shift);
         let k = self.leaves[i];
         // In grid units (a leaf with a Steiner centre is at least two units wide).
         let (x, y, s) = (k.x() >> shift, k.y() >> shift, k.side() >> shift);
@@ -626,7 +611,25 @@ impl Ctx<'_> {
             |bit| base + self.rank::<DOMAIN>(i, bit),
             |o, bit| self.index::<DOMAIN>(o, bit, vbase),
         );
-        emit_leaf(&vertices, f, cell, label, material, dom, out);
+        emit_leaf(&vertices, f, cell, label, &|l| sh.material(l), dom, out);
+    }
+}
+
+/// What the fill of every leaf of a wave reads besides the passes' per-leaf buffers.
+struct Shared<'a> {
+    /// Each leaf's first vertex index.
+    vbase: &'a [u32],
+    /// By label: 0 (no feature) first, then each feature's material.
+    materials: &'a [u32],
+    /// Key units to grid units: a right shift.
+    shift: u32,
+}
+
+impl Shared<'_> {
+    /// The region of the triangles of a leaf with label `lab`.
+    #[inline]
+    fn material(&self, lab: u32) -> u32 {
+        self.materials[lab as usize]
     }
 }
 
