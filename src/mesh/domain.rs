@@ -192,7 +192,7 @@ impl Ctx<'_> {
             .zip(self.flags.par_chunks(CHUNK))
             .for_each(|((out, used), flags)| {
                 for ((o, u), &f) in out.iter_mut().zip(used.iter_mut()).zip(flags) {
-                    (*o, *u) = (LeafDomain::inside_packed(f), OWNED[f as usize]);
+                    (*o, *u) = (0, OWNED[f as usize]);
                 }
             });
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
@@ -244,7 +244,7 @@ impl Ctx<'_> {
                             }
                         });
                     }
-                    part[j] = dom.pack();
+                    part[j] = dom.pack(self.flags[i]);
                 }
                 (later, true)
             })
@@ -364,6 +364,6 @@ impl Ctx<'_> {
     #[inline]
     pub(super) fn leaf_domain(&self, i: usize) -> Option<LeafDomain> {
         let d = self.dleaf[i];
-        (d != LeafDomain::inside_packed(self.flags[i])).then(|| LeafDomain::unpack(d))
+        (d != 0).then(|| LeafDomain::unpack(d, self.flags[i]))
     }
 }

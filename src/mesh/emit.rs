@@ -97,17 +97,15 @@ impl LeafDomain {
         self
     }
 
-    /// [`LeafDomain::INSIDE`] for a leaf with flag byte `flags`, packed: what
-    /// [`Ctx::leaf_domain`](crate::mesh) compares a leaf's packed value with.
-    #[inline]
-    pub(crate) const fn inside_packed(flags: u8) -> u16 {
+    /// [`LeafDomain::INSIDE`] for a leaf with flag byte `flags`, in [`LeafDomain::bits`].
+    const fn inside_bits(flags: u8) -> u16 {
         const BY_BORDER: [u16; 4] = [
-            LeafDomain::INSIDE.pack(),
-            LeafDomain::INSIDE.across_unless_border(BORDER[E]).pack(),
-            LeafDomain::INSIDE.across_unless_border(BORDER[N]).pack(),
+            LeafDomain::INSIDE.bits(),
+            LeafDomain::INSIDE.across_unless_border(BORDER[E]).bits(),
+            LeafDomain::INSIDE.across_unless_border(BORDER[N]).bits(),
             LeafDomain::INSIDE
                 .across_unless_border(BORDER[E] | BORDER[N])
-                .pack(),
+                .bits(),
         ];
         BY_BORDER[((flags & (BORDER[E] | BORDER[N])) >> 5) as usize]
     }
@@ -117,7 +115,7 @@ impl LeafDomain {
     }
 
     /// Sixteen bits: sides in 0..4, cut in 4, slash in 5, across in 8..12.
-    pub(crate) const fn pack(self) -> u16 {
+    const fn bits(self) -> u16 {
         let cut = match self.cut {
             None => 0,
             Some(slash) => 16 | (slash as u16) << 5,
@@ -125,8 +123,18 @@ impl LeafDomain {
         self.sides as u16 | cut | (self.across as u16) << 8
     }
 
+    /// Packed for a leaf with flag byte `flags`: its bits where they differ from a leaf's the
+    /// domain leaves alone ([`LeafDomain::INSIDE`] there), so 0 for such a leaf, the commonest,
+    /// which the fill then tells by one comparison.
+    #[inline]
+    pub(crate) const fn pack(self, flags: u8) -> u16 {
+        self.bits() ^ LeafDomain::inside_bits(flags)
+    }
+
     /// The inverse of [`LeafDomain::pack`].
-    pub(crate) fn unpack(v: u16) -> LeafDomain {
+    #[inline]
+    pub(crate) fn unpack(v: u16, flags: u8) -> LeafDomain {
+        let v = v ^ LeafDomain::inside_bits(flags);
         LeafDomain {
             sides: (v & 15) as u8,
             cut: (v & 16 != 0).then_some(v & 32 != 0),

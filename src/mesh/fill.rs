@@ -9,6 +9,7 @@
 //! from that neighbour's slice base and the vertex's rank among the neighbour's (no searching).
 
 use std::borrow::Cow;
+use std::ops::Range;
 
 use rayon::prelude::*;
 
@@ -378,32 +379,12 @@ impl Ctx<'_> {
                     nb: 0,
                 };
                 let first = ci * CHUNK;
-                let mut c = this.cell_cursor(first);
-                let mut leaf = 0;
-                let end = (first + CHUNK).min(n);
-                for (i, label) in (first..end).zip(&labs[first..end]) {
-                    let cell = this.cell(i, &mut c);
-                    let before = out.nt;
-                    let plain = cell.is_none_or(|c| c.diag == 0) && this.flags[i] == 0;
-                    if !this.domain {
-                        if plain {
-                            this.fill_plain::<false>(i, cell, *label, &sh, &mut out);
-                        } else {
-                            this.fill_leaf::<false>(i, cell, *label, &sh, &mut out, None);
-                        }
-                    } else if let Some(d) = this.leaf_domain(i) {
-                        this.fill_leaf::<true>(i, cell, *label, &sh, &mut out, Some(&d));
-                    } else if plain {
-                        this.fill_plain::<true>(i, cell, *label, &sh, &mut out);
-                    } else {
-                        // Inside, with its E and N neighbours: as without a domain, but with
-                        // the vertex ranks among those the domain keeps.
-                        this.fill_leaf::<true>(i, cell, *label, &sh, &mut out, None);
-                    }
-                    if out.nt > before {
-                        ls[leaf] = (toff[ci] + before) as u32;
-                        leaf += 1;
-                    }
+                let leaves = first..(first + CHUNK).min(n);
+                let (labs, start) = (&labs[leaves.clone()], toff[ci]);
+                if this.domain {
+                    this.fill_chunk::<true>(leaves, labs, &sh, &mut out, ls, start);
+                } else {
+                    this.fill_chunk::<false>(leaves, labs, &sh, &mut out, ls, start);
                 }
             });
             let next = (w + 1) * WAVE * CHUNK;
@@ -418,6 +399,46 @@ impl Ctx<'_> {
                 if let Cow::Owned(leaves) = &mut self.leaves {
                     release_front(leaves, next);
                 }
+            }
+        }
+    }
+
+    /// Fills the leaves `leaves` (labels `labs`) of one chunk into `out`, and each one's first
+    /// triangle (`start` is the chunk's) into `ls`, for those that have triangles; with a
+    /// domain if `DOMAIN` (a type parameter, so that the fill without one tests nothing).
+    #[inline]
+    fn fill_chunk<const DOMAIN: bool>(
+        &self,
+        leaves: Range<usize>,
+        labs: &[u32],
+        sh: &Shared<'_>,
+        out: &mut Out<'_>,
+        ls: &mut [u32],
+        start: usize,
+    ) {
+        let mut c = self.cell_cursor(leaves.start);
+        let mut leaf = 0;
+        for (i, &label) in leaves.zip(labs) {
+            let cell = self.cell(i, &mut c);
+            let before = out.nt;
+            // A leaf the domain leaves alone is filled as without one, with the domain's
+            // vertex bases: the ranks are the same. It keeps all it owns. Of another owner it
+            // takes the SW corner (rank 0 either way) or, where that owner is coarser, a
+            // midpoint of its S or W side; such an owner spans the leaf's N or E side, so it
+            // is the N or E neighbour, whose touching piece is inside; being larger than a
+            // unit square, which alone the domain's boundary cuts, it is wholly inside and
+            // keeps all it owns too.
+            let dom = if DOMAIN { self.leaf_domain(i) } else { None };
+            if let Some(d) = dom {
+                self.fill_leaf::<true>(i, cell, label, sh, out, Some(&d));
+            } else if cell.is_none_or(|c| c.diag == 0) && self.flags[i] == 0 {
+                self.fill_plain(i, cell, label, sh, out);
+            } else {
+                self.fill_leaf::<false>(i, cell, label, sh, out, None);
+            }
+            if out.nt > before {
+                ls[leaf] = (start + before) as u32;
+                leaf += 1;
             }
         }
     }
@@ -515,13 +536,13 @@ impl Ctx<'_> {
 
     /// [`Ctx::fill_leaf`] for the commonest leaves, three in four on a board: no diagonal in
     /// its boundary record if it has one, no finer side, no side on the border of Q, and (with
-    /// a domain) it and its neighbours across E and N wholly inside. Such a leaf numbers at
-    /// most its SW corner, is two triangles, and has boundary edges only where its record puts
+    /// a domain) it and its neighbours across E and N wholly inside. Such a leaf numbers its
+    /// SW corner only, is two triangles, and has boundary edges only where its record puts
     /// them on its S or W side; its other corners are its E, N and NE owners' SW corners or
     /// side midpoints, picked as in [`Ctx::vertices_by`]. (On the 1e6 board, where 73 % of
     /// the leaves take it, it took the fill from 341 to 308 instructions per leaf.)
     #[inline]
-    fn fill_plain<const DOMAIN: bool>(
+    fn fill_plain(
         &self,
         i: usize,
         cell: Option<&CellInfo>,
@@ -531,11 +552,10 @@ impl Ctx<'_> {
     ) {
         let (vbase, shift) = (sh.vbase, sh.shift);
         let k = self.leaves[i];
-        if self.vmask_of::<DOMAIN>(i) & own::SW != 0 {
-            out.vertex(k.x() >> shift, k.y() >> shift);
-        }
+        // Every leaf owns its SW corner.
+        out.vertex(k.x() >> shift, k.y() >> shift);
         let (east, north) = (self.east[i], self.north[i]);
-        let at = |o: u32, bit: u8| self.index::<DOMAIN>(o, bit, vbase);
+        let at = |o: u32, bit: u8| self.index::<false>(o, bit, vbase);
         let at_ne = || {
             let (o, bit) = self.ne_owner(east, k);
             at(o, bit)

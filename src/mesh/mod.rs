@@ -123,7 +123,7 @@ struct Ctx<'a> {
     east: Vec<u32>,
     north: Vec<u32>,
     flags: Vec<u8>,
-    /// With a domain: what it does at each leaf ([`LeafDomain`] packed).
+    /// With a domain: what it does at each leaf ([`LeafDomain::pack`]: 0 where nothing).
     dleaf: Vec<u16>,
     /// With a domain: the vertices each leaf owns that lie in it (see `fill::own`).
     vused: Vec<u8>,
