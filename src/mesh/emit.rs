@@ -303,3 +303,27 @@ pub(crate) fn seed_labels(c: &CellInfo) -> Option<[u32; 2]> {
         [l, l]
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Packing is lossless for every value and flag byte, and gives 0 exactly for a leaf the
+    /// domain leaves alone, which is how the fill tells those apart.
+    #[test]
+    fn pack_is_relative_to_a_leaf_left_alone() {
+        for flags in 0..=255u8 {
+            let alone = LeafDomain::INSIDE.across_unless_border(flags);
+            for sides in 0..16 {
+                for cut in [None, Some(false), Some(true)] {
+                    for across in 0..16 {
+                        let d = LeafDomain { sides, cut, across };
+                        let p = d.pack(flags);
+                        assert_eq!(LeafDomain::unpack(p, flags), d);
+                        assert_eq!(p == 0, d == alone, "{d:?}, flags {flags}");
+                    }
+                }
+            }
+        }
+    }
+}
