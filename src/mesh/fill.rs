@@ -231,6 +231,17 @@ impl Ctx<'_> {
         slot: &mut u32,
         t: &mut [u32; 4],
     ) {
+        if t[0] == u32::MAX {
+            return;
+        }
+        if self.flags[i] == 0 && cell.is_none_or(|c| c.diag == 0) {
+            // A leaf `fill_plain` writes: its SW corner, two triangles, and an input edge
+            // where its record has one on its S or W side.
+            let b = cell.map_or(0, |c| (c.sides[S] != 0) as u32 + (c.sides[W] != 0) as u32);
+            *slot = t[0];
+            *t = [t[0] + 1, t[1] + 2, t[2] + b, t[3] + 1];
+            return;
+        }
         if cell.is_some_and(|c| c.diag != 0) && self.steiner(i) || !self.side_balanced(i) {
             // Neither happens for a balanced tree of the layout: a cut cell is a unit square,
             // and a finer side has exactly two leaves.
