@@ -63,27 +63,42 @@ pub(crate) fn gather<I: Sync, T: Copy + Send + Sync>(
     out: &mut Vec<T>,
     items: &[I],
     blank: T,
-    each: impl Fn(&I, &mut dyn FnMut(T)) + Sync,
+    each: impl Fn(&I, &mut Emit<'_, T>) + Sync,
 ) {
     let lens: Vec<usize> = items
         .par_iter()
         .map(|item| {
-            let mut n = 0;
-            each(item, &mut |_| n += 1);
-            n
+            let mut e = Emit { out: &mut [], n: 0 };
+            each(item, &mut e);
+            e.n
         })
         .collect();
     reset(out, lens.iter().sum(), blank);
     items
         .par_iter()
         .zip(split_slices(out, &lens))
-        .for_each(|(item, slice)| {
-            let mut k = 0;
-            each(item, &mut |t| {
-                slice[k] = t;
-                k += 1;
-            });
-        });
+        .for_each(|(item, slice)| each(item, &mut Emit { out: slice, n: 0 }));
+}
+
+/// Where an item of [`gather`] hands out its elements: counted on the first pass (no slice
+/// yet), written into the item's slice on the second. A type, not a `dyn FnMut`, so that
+/// handing out an element is never an indirect call (whether the compiler saw through the
+/// `dyn` changed with how it split the crate into codegen units: 17 M instructions of the
+/// build on the 1e6 board, callgrind).
+pub(crate) struct Emit<'a, T> {
+    out: &'a mut [T],
+    n: usize,
+}
+
+impl<T> Emit<'_, T> {
+    /// Hands out `t`.
+    #[inline]
+    pub(crate) fn push(&mut self, t: T) {
+        if let Some(s) = self.out.get_mut(self.n) {
+            *s = t;
+        }
+        self.n += 1;
+    }
 }
 
 /// [`gather`] with the elements grouped by bucket: each goes to bucket `bucket(&t)` (< `nb`),
@@ -91,13 +106,13 @@ pub(crate) fn gather<I: Sync, T: Copy + Send + Sync>(
 /// the groups and items that handed them out. Returns the buckets' lengths. Each group (a run
 /// of items; in parallel) counts its elements per bucket, then writes each straight into its
 /// own slice of its bucket: a radix step with no second buffer.
-pub(crate) fn gather_buckets<I: Sync, T: Copy + Send + Sync>(
+pub(crate) fn gather_buckets<I: Sync, T: Copy + Send + Sync, B: Fn(&T) -> usize + Sync>(
     out: &mut Vec<T>,
     groups: &[&[I]],
     blank: T,
     nb: usize,
-    bucket: impl Fn(&T) -> usize + Sync,
-    each: impl Fn(&I, &mut dyn FnMut(T)) + Sync,
+    bucket: B,
+    each: impl Fn(&I, &mut BucketEmit<'_, '_, T, B>) + Sync,
 ) -> Vec<usize> {
     if groups.is_empty() {
         out.clear();
@@ -107,9 +122,12 @@ pub(crate) fn gather_buckets<I: Sync, T: Copy + Send + Sync>(
         .par_iter()
         .map(|g| {
             let mut c = vec![0; nb];
-            for item in g.iter() {
-                each(item, &mut |t| c[bucket(&t)] += 1);
-            }
+            let mut e = BucketEmit {
+                bucket: &bucket,
+                at: &mut c,
+                out: &mut [],
+            };
+            g.iter().for_each(|item| each(item, &mut e));
             c
         })
         .collect();
@@ -124,15 +142,35 @@ pub(crate) fn gather_buckets<I: Sync, T: Copy + Send + Sync>(
     }
     groups.par_iter().zip(outs).for_each(|(g, mut out)| {
         let mut at = vec![0; nb];
-        for item in g.iter() {
-            each(item, &mut |t| {
-                let b = bucket(&t);
-                out[b][at[b]] = t;
-                at[b] += 1;
-            });
-        }
+        let mut e = BucketEmit {
+            bucket: &bucket,
+            at: &mut at,
+            out: &mut out,
+        };
+        g.iter().for_each(|item| each(item, &mut e));
     });
     (0..nb).map(|b| counts.iter().map(|c| c[b]).sum()).collect()
+}
+
+/// Where an item of [`gather_buckets`] hands out its elements, as [`Emit`] for [`gather`]:
+/// counted per bucket on the first pass (no slices yet), written into the group's slice of
+/// each bucket on the second.
+pub(crate) struct BucketEmit<'a, 'b, T, B> {
+    bucket: &'a B,
+    at: &'a mut [usize],
+    out: &'a mut [&'b mut [T]],
+}
+
+impl<T, B: Fn(&T) -> usize> BucketEmit<'_, '_, T, B> {
+    /// Hands out `t`.
+    #[inline]
+    pub(crate) fn push(&mut self, t: T) {
+        let b = (self.bucket)(&t);
+        if let Some(s) = self.out.get_mut(b) {
+            s[self.at[b]] = t;
+        }
+        self.at[b] += 1;
+    }
 }
 
 /// Splits `buf` into consecutive mutable slices of the given lengths.

@@ -182,7 +182,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         1 << bits,
         bucket,
         |&(fi, left_inside, r), emit| {
-            ring_records(fi, left_inside, r, u, cell, |rec| emit(packed(rec)));
+            ring_records(fi, left_inside, r, u, cell, |rec| emit.push(packed(rec)));
         },
     );
     let mut buckets = split_slices(&mut recs, &bucket_lens);

@@ -51,14 +51,16 @@ impl Ctx<'_> {
             .enumerate()
             .map(|(ci, (labs, vb))| {
                 let first = ci * CHUNK;
-                let end = first + labs.len();
                 labs.fill(UNSET);
                 let mut table: Pushers = Vec::new();
                 let mut cursor = recs.cursor(self.leaves[first]);
                 let mut t = [0u32; 4];
-                for j in 0..labs.len() {
+                // The chunk's keys and links, sliced once (no bounds check per leaf).
+                let r = first..first + labs.len();
+                let links = self.east[r.clone()].iter().zip(&self.north[r.clone()]);
+                for (j, (&k, (&east, &north))) in self.leaves[r].iter().zip(links).enumerate() {
                     let i = first + j;
-                    let rec = recs.at(self.leaves[i], &mut cursor);
+                    let rec = recs.at(k, &mut cursor);
                     if COUNT {
                         self.count_leaf(i, rec, &mut vb[j], &mut t);
                     }
@@ -76,10 +78,12 @@ impl Ctx<'_> {
                         }
                     };
                     labs[j] = le;
-                    for (t, l) in [(self.east[i], le), (self.north[i], ln)] {
-                        let t = t as usize;
-                        if t < end && labs[t - first] == UNSET {
-                            labs[t - first] = l;
+                    for (t, l) in [(east, le), (north, ln)] {
+                        // Within the chunk (a later leaf, or NONE beyond it): one comparison.
+                        if let Some(v) = labs.get_mut((t as usize).wrapping_sub(first)) {
+                            if *v == UNSET {
+                                *v = l;
+                            }
                         }
                     }
                 }

@@ -405,7 +405,7 @@ fn keys_of(bits: &[u64], level: u32) -> Vec<Key> {
             let mut w = w;
             while w != 0 {
                 let ix = ((t * TASK + i) * 64) as u64 + w.trailing_zeros() as u64;
-                emit(Key::from_index_in_level(ix, level));
+                emit.push(Key::from_index_in_level(ix, level));
                 w &= w - 1;
             }
         }

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{fill_gap, fill_gap_with, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
-use crate::slices::{gather, gather_buckets, split_slices};
+use crate::slices::{gather, gather_buckets, split_slices, Emit};
 use crate::tree::balance::union;
 use crate::tree::{point_cell, LinearTree};
 
@@ -175,27 +175,6 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         let lo = if v % 2 == 0 { v / 2 - 1 } else { v / 2 };
         (lo.max(0), (v / 2).min(nb - 1))
     };
-    let edge_blocks = |a: Point, b: Point, emit: &mut dyn FnMut(Key)| {
-        let (st, n) = steps(a, b);
-        let mut rect = |(xl, xh): (i64, i64), (yl, yh): (i64, i64)| {
-            for by in yl..=yh {
-                for bx in xl..=xh {
-                    emit(key(bx, by));
-                }
-            }
-        };
-        if st[0] == 0 || st[1] == 0 {
-            // Axis-parallel: one rectangle of blocks.
-            let x = (span(a[0].min(b[0])).0, span(a[0].max(b[0])).1);
-            let y = (span(a[1].min(b[1])).0, span(a[1].max(b[1])).1);
-            rect(x, y);
-        } else {
-            // Diagonal: the blocks around each lattice point on it.
-            for t in 0..=n {
-                rect(span(a[0] + t * st[0]), span(a[1] + t * st[1]));
-            }
-        }
-    };
     let edges: Vec<(Point, Point)> = layout.edges().map(|e| (e.a, e.b)).collect();
     // Bucketed by their top Morton bits as they are made (groups of edges in parallel), then
     // each bucket sorted and deduplicated on its own, in cache, instead of one big sort.
@@ -214,7 +193,28 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         Key::ROOT,
         1 << bits,
         bucket,
-        |&(a, b), emit| edge_blocks(a, b, emit),
+        // The blocks each edge touches.
+        |&(a, b), emit| {
+            let (st, n) = steps(a, b);
+            let mut rect = |(xl, xh): (i64, i64), (yl, yh): (i64, i64)| {
+                for by in yl..=yh {
+                    for bx in xl..=xh {
+                        emit.push(key(bx, by));
+                    }
+                }
+            };
+            if st[0] == 0 || st[1] == 0 {
+                // Axis-parallel: one rectangle of blocks.
+                let x = (span(a[0].min(b[0])).0, span(a[0].max(b[0])).1);
+                let y = (span(a[1].min(b[1])).0, span(a[1].max(b[1])).1);
+                rect(x, y);
+            } else {
+                // Diagonal: the blocks around each lattice point on it.
+                for t in 0..=n {
+                    rect(span(a[0] + t * st[0]), span(a[1] + t * st[1]));
+                }
+            }
+        },
     );
     let mut buckets = split_slices(&mut raw, &lens);
     buckets.par_iter_mut().for_each(|b| b.sort_unstable());
@@ -223,7 +223,7 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
     gather(&mut blocks, &buckets, Key::ROOT, |b, emit| {
         for (j, &k) in b.iter().enumerate() {
             if j == 0 || b[j - 1] != k {
-                emit(k);
+                emit.push(k);
             }
         }
     });
@@ -333,15 +333,15 @@ impl LinearTree {
         }
         // Each chunk of blocks hands out its leaves: the gap before each block, its children.
         const CHUNK: usize = 1 << 12;
-        let chunk_leaves = |ci: usize, ch: &[Key], emit: &mut dyn FnMut(Key)| {
+        let chunk_leaves = |ci: usize, ch: &[Key], emit: &mut Emit<'_, Key>| {
             let mut prev = (ci > 0).then(|| blocks[ci * CHUNK - 1].last_cell());
             for b in ch {
-                fill_gap_with(prev, Some(b.first_cell()), &mut *emit);
-                (0..4).for_each(|i| emit(b.child_unchecked(i)));
+                fill_gap_with(prev, Some(b.first_cell()), |k| emit.push(k));
+                (0..4).for_each(|i| emit.push(b.child_unchecked(i)));
                 prev = Some(b.last_cell());
             }
             if (ci + 1) * CHUNK >= blocks.len() {
-                fill_gap_with(prev, None, emit);
+                fill_gap_with(prev, None, |k| emit.push(k));
             }
         };
         let chunks: Vec<(usize, &[Key])> = blocks.chunks(CHUNK).enumerate().collect();
