@@ -210,6 +210,44 @@ fn grouped<const N: usize>(v: &mut [u32]) -> &mut [[u32; N]] {
 mod tests {
     use super::*;
 
+    /// Both gathers hand out every item's elements in the items' order (within a bucket, for
+    /// `gather_buckets`), into a reused buffer, on any number of threads.
+    #[test]
+    fn gathers_keep_the_items_order() {
+        let items: Vec<u32> = (0..500).collect();
+        let elements = |&i: &u32| (0..i % 7).map(move |j| i * 10 + j);
+        let want: Vec<u32> = items.iter().flat_map(elements).collect();
+        let mut by_bucket = want.clone();
+        by_bucket.sort_by_key(|t| t % 5);
+        let lens_want: Vec<usize> = (0..5)
+            .map(|b| want.iter().filter(|&&t| t % 5 == b).count())
+            .collect();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut got = vec![7; 3];
+                gather(&mut got, &items, 0, |i, e| {
+                    elements(i).for_each(|t| e.push(t))
+                });
+                assert_eq!(got, want);
+                let groups: Vec<&[u32]> = items.chunks(37).collect();
+                let lens = gather_buckets(
+                    &mut got,
+                    &groups,
+                    0,
+                    5,
+                    |t: &u32| (t % 5) as usize,
+                    |i, e| elements(i).for_each(|t| e.push(t)),
+                );
+                assert_eq!(got, by_bucket);
+                assert_eq!(lens, lens_want);
+            });
+        }
+    }
+
     #[test]
     fn groups_view_the_flat_buffer_in_place() {
         let mut v: Vec<u32> = (0..8).collect();
