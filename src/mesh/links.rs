@@ -48,9 +48,8 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
             let mut later: Vec<(u32, u8)> = Vec::new();
             let mut unbalanced = false;
             let (mut ce, mut cn) = ([0usize; LEVELS], [0usize; LEVELS]);
-            for j in 0..es.len() {
+            for (j, &k) in leaves[first..first + es.len()].iter().enumerate() {
                 let i = first + j;
-                let k = leaves[i];
                 let l = k.level();
                 es[j] = link(leaves, i, k, Dir::E, &mut ce);
                 ns[j] = link(leaves, i, k, Dir::N, &mut cn);
