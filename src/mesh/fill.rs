@@ -234,9 +234,9 @@ impl Ctx<'_> {
         if t[0] == u32::MAX {
             return;
         }
-        if self.flags[i] == 0 && cell.is_none_or(|c| c.diag == 0) {
-            // A leaf `fill_plain` writes: its SW corner, two triangles, and an input edge
-            // where its record has one on its S or W side.
+        if self.plain(i, cell) {
+            // What `fill_plain` writes: its SW corner, two triangles, and the input edges its
+            // record puts on its S or W side.
             let b = cell.map_or(0, |c| (c.sides[S] != 0) as u32 + (c.sides[W] != 0) as u32);
             *slot = t[0];
             *t = [t[0] + 1, t[1] + 2, t[2] + b, t[3] + 1];
@@ -442,7 +442,7 @@ impl Ctx<'_> {
             let dom = if DOMAIN { self.leaf_domain(i) } else { None };
             if let Some(d) = dom {
                 self.fill_leaf::<true>(i, cell, label, sh, out, Some(&d));
-            } else if cell.is_none_or(|c| c.diag == 0) && self.flags[i] == 0 {
+            } else if self.plain(i, cell) {
                 self.fill_plain(i, cell, label, sh, out);
             } else {
                 self.fill_leaf::<false>(i, cell, label, sh, out, None);
@@ -545,10 +545,17 @@ impl Ctx<'_> {
         }
     }
 
-    /// [`Ctx::fill_leaf`] for the commonest leaves, three in four on a board: no diagonal in
-    /// its boundary record if it has one, no finer side, no side on the border of Q, and (with
-    /// a domain) it and its neighbours across E and N wholly inside. Such a leaf numbers its
-    /// SW corner only, is two triangles, and has boundary edges only where its record puts
+    /// Whether leaf `i` (with its record `cell`) is one [`Ctx::fill_plain`] writes and
+    /// [`Ctx::count_leaf`] counts directly: no finer side, no side on the border of Q, no
+    /// diagonal in its record.
+    #[inline]
+    fn plain(&self, i: usize, cell: Option<&CellInfo>) -> bool {
+        cell.is_none_or(|c| c.diag == 0) && self.flags[i] == 0
+    }
+
+    /// [`Ctx::fill_leaf`] for the commonest leaves, three in four on a board: those
+    /// [`Ctx::plain`] picks (with a domain, among those it leaves alone). Such a leaf numbers
+    /// its SW corner only, is two triangles, and has boundary edges only where its record puts
     /// them on its S or W side; its other corners are its E, N and NE owners' SW corners or
     /// side midpoints, picked as in [`Ctx::vertices_by`]. (On the 1e6 board, where 73 % of
     /// the leaves take it, it took the fill from 341 to 308 instructions per leaf.)
