@@ -19,7 +19,9 @@
 //! disjoint and nested as outer ring, hole, outer ring…, so a point is inside some feature iff
 //! an odd number of feature rings hold it (and inside M iff an odd number of M's rings do). A
 //! sweep over y answers all queries: O((q + e) log e + Σ a) for q queries, e edges and a the
-//! edges crossing each distinct query line.
+//! edges crossing each distinct query line. The boundary's points are located only against
+//! the polygons whose bounding box may hold one (a coarse grid of them tells), which leaves
+//! out most copper: a polygon's rings hold a point an odd number of times iff it does.
 
 use super::error::{InputError, InputErrorKind as K, Site};
 use crate::layout::geom::{ring_edges, signed_area2, steps, Layout, Point, Polygon};
@@ -140,28 +142,116 @@ fn polygon_holds(p: &Polygon, q: Point) -> bool {
     locate(std::iter::once(p), &[q])[0] == Where::Inside
 }
 
+/// The box of no point (`[x0, y0, x1, y1]`, empty as x0 > x1).
+const EMPTY: [i64; 4] = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
+
+fn bounding_box(ring: &[Point]) -> [i64; 4] {
+    ring.iter()
+        .fold(EMPTY, |b, v| union(b, [v[0], v[1], v[0], v[1]]))
+}
+
+fn union(a: [i64; 4], b: [i64; 4]) -> [i64; 4] {
+    [
+        a[0].min(b[0]),
+        a[1].min(b[1]),
+        a[2].max(b[2]),
+        a[3].max(b[3]),
+    ]
+}
+
+/// How many query points (scaled by 4) lie in each cell of a coarse grid over a box, summed
+/// over the cells below and left of each grid corner: whether a box may hold a query is then
+/// four look-ups. Conservative: a cell counts whole.
+struct QueryGrid {
+    /// The box's lower corner and the side of a cell, in grid units.
+    x0: i64,
+    y0: i64,
+    side: i64,
+    /// Cells per row and column.
+    cells: usize,
+    /// `sums[(cells + 1) * y + x]`: the queries in the cells left of x and below y.
+    sums: Vec<u32>,
+}
+
+impl QueryGrid {
+    /// At most this many cells a side: the table stays small beside the edges swept.
+    const CELLS: i64 = 128;
+
+    fn new(queries: &[Point], bbox: [i64; 4]) -> QueryGrid {
+        let extent = (bbox[2] - bbox[0]).max(bbox[3] - bbox[1]).max(0) + 1;
+        let side = (extent + Self::CELLS - 1) / Self::CELLS;
+        let cells = ((extent + side - 1) / side) as usize;
+        let mut g = QueryGrid {
+            x0: bbox[0],
+            y0: bbox[1],
+            side,
+            cells,
+            sums: vec![0; (cells + 1) * (cells + 1)],
+        };
+        let w = cells + 1;
+        for q in queries {
+            // The unit square a query lies in (its lower left corner), clamped to the grid.
+            let [cx, cy] = [
+                g.cell(q[0].div_euclid(4), g.x0),
+                g.cell(q[1].div_euclid(4), g.y0),
+            ];
+            g.sums[w * (cy + 1) + cx + 1] += 1;
+        }
+        // Wrapping: the sums are exact modulo 2^32, and no box holds as many queries.
+        for y in 1..w {
+            for x in 1..w {
+                let (l, d, ld) = (
+                    g.sums[w * y + x - 1],
+                    g.sums[w * (y - 1) + x],
+                    g.sums[w * (y - 1) + x - 1],
+                );
+                let s = &mut g.sums[w * y + x];
+                *s = s.wrapping_add(l).wrapping_add(d).wrapping_sub(ld);
+            }
+        }
+        g
+    }
+
+    /// The cell (along one axis) holding grid coordinate `v`, with `lo` the grid's start.
+    fn cell(&self, v: i64, lo: i64) -> usize {
+        ((v - lo) / self.side).clamp(0, self.cells as i64 - 1) as usize
+    }
+
+    /// Whether a query may lie in the closed box `b` (grid units): one lies in a cell it
+    /// meets. A query in `b` has its unit square's corner in `b`, hence in such a cell.
+    fn any_in(&self, b: [i64; 4]) -> bool {
+        if b[0] > b[2] {
+            return false;
+        }
+        let w = self.cells + 1;
+        let (x0, x1) = (self.cell(b[0], self.x0), self.cell(b[2], self.x0) + 1);
+        let (y0, y1) = (self.cell(b[1], self.y0), self.cell(b[3], self.y0) + 1);
+        let s = |x: usize, y: usize| self.sums[w * y + x];
+        s(x1, y1)
+            .wrapping_sub(s(x0, y1))
+            .wrapping_sub(s(x1, y0))
+            .wrapping_add(s(x0, y0))
+            > 0
+    }
+}
+
 /// Checks that every feature of `layout` lies in its closed domain `domain` (SPEC: touching
 /// and running along the boundary allowed). Assumes both already passed the ring and
 /// disjointness rules.
 pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result<(), InputError> {
     let features = layout.features();
-    // The quarter points of every unit step of the domain's boundary, within the features'
-    // bounding box (no feature can hold the others).
-    let mut bbox = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
-    for r in features
+    // Each polygon's bounding box (its outer ring's), and theirs together.
+    let boxes: Vec<[i64; 4]> = features
         .iter()
         .flat_map(|f| &f.polygons)
-        .flat_map(|p| &p.rings)
-    {
-        for v in r {
-            bbox = [
-                bbox[0].min(v[0]),
-                bbox[1].min(v[1]),
-                bbox[2].max(v[0]),
-                bbox[3].max(v[1]),
-            ];
-        }
+        .map(|p| p.rings.first().map_or(EMPTY, |r| bounding_box(r)))
+        .collect();
+    let bbox = boxes.iter().fold(EMPTY, |a, b| union(a, *b));
+    if bbox[0] > bbox[2] {
+        return Ok(()); // no feature has a point
     }
+    // The quarter points of every unit step of the domain's boundary, within the features'
+    // bounding box (no feature can hold the others).
     let mut queries: Vec<Point> = Vec::new();
     let mut origin: Vec<[usize; 3]> = Vec::new();
     for (pi, p) in domain.iter().enumerate() {
@@ -183,9 +273,20 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
             }
         }
     }
+    // Only the polygons whose box holds a query can hold one, so the sweep takes only their
+    // edges (most copper lies away from the board's edge). Exact: a polygon's rings hold a
+    // point an odd number of times iff the polygon does, so leaving out polygons that hold
+    // none of the points changes no parity.
+    let grid = QueryGrid::new(&queries, bbox);
+    let near = features
+        .iter()
+        .flat_map(|f| &f.polygons)
+        .zip(&boxes)
+        .filter(|(_, b)| grid.any_in(**b))
+        .map(|(p, _)| p);
     let feature_site =
         |fi: usize, pi: usize| Site::feature(fi, Some(&features[fi].name)).polygon(pi);
-    let hits = locate(features.iter().flat_map(|f| &f.polygons), &queries);
+    let hits = locate(near, &queries);
     if let Some(k) = hits.iter().position(|&w| w == Where::Inside) {
         let q = queries[k];
         let [pi, ri, ei] = origin[k];
@@ -279,6 +380,36 @@ mod tests {
                 OnBoundary
             ]
         );
+    }
+
+    /// The grid never misses a query in a box (cells of side 1 and of side 3 here, boxes
+    /// touching a query at each of their sides), and finds none where no cell has one.
+    #[test]
+    fn query_grid_is_conservative() {
+        let queries: Vec<Point> = vec![[5, 7], [40, 0], [-6, 23], [100, 100], [62, 62]];
+        for extent in [20, 300] {
+            let bbox = [-3, -2, extent, extent];
+            let g = QueryGrid::new(&queries, bbox);
+            let mut misses = 0;
+            for x0 in -4..30 {
+                for y0 in -4..30 {
+                    for (w, h) in [(0, 0), (1, 2), (6, 3), (40, 40)] {
+                        let b = [x0, y0, x0 + w, y0 + h];
+                        let holds = queries.iter().any(|q| {
+                            (4 * b[0]..=4 * b[2]).contains(&q[0])
+                                && (4 * b[1]..=4 * b[3]).contains(&q[1])
+                        });
+                        assert!(
+                            !holds || g.any_in(b),
+                            "{b:?} holds a query, extent {extent}"
+                        );
+                        misses += !g.any_in(b) as usize;
+                    }
+                }
+            }
+            assert!(misses > 0);
+        }
+        assert!(!QueryGrid::new(&queries, [0, 0, 9, 9]).any_in(EMPTY));
     }
 
     /// Lines with many queries sort their crossings; lines with few scan the edges per query:
