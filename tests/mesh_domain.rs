@@ -364,12 +364,15 @@ fn a_tree_coarser_than_the_domain_is_refused() {
 fn records_made_ahead_and_a_mesher_batch_give_each_board_its_own_mesh() {
     // The records of a layout and its domain, made beside the build, mesh as those made in the
     // mesh pass; a Mesher (which makes them beside the build) alternating boards with and
-    // without a domain leaves nothing of one board's records to the next.
+    // without a domain, or with two domains, leaves nothing of one board's records or
+    // per-leaf domain buffers to the next.
     let plain = mortonmesh::board(10, 300, 3);
     let dom = common::domain_in(10, 1, [0, 0, 0, 0, 40, 5], [17, 9, 1000, 900]);
     let framed = with_domain(&plain, dom);
+    let dom = common::domain_in(10, 1, [0, 0, 0, 0, 40, 5], [10, 4, 1010, 950]);
+    let wider = with_domain(&plain, dom);
     let mut mesher = mortonmesh::Mesher::default();
-    for l in [&framed, &plain, &framed, &plain] {
+    for l in [&framed, &plain, &framed, &wider, &framed, &plain] {
         let want = Mesh::from_layout(l).unwrap();
         let (records, tree) = rayon::join(
             || mortonmesh::MeshRecords::new(l),

@@ -27,7 +27,7 @@ use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::fill::OWNED;
 use crate::mesh::links::{links, Links};
 use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
-use crate::slices::{for_overwrite, split_slices};
+use crate::slices::{for_overwrite, reset, split_slices};
 use crate::tree::{lower_bound_from, Balance, LinearTree};
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
@@ -182,19 +182,11 @@ impl Ctx<'_> {
         totals: &mut [[u32; 4]],
     ) -> Vec<bool> {
         let slow = self.near_domain_boundary(outside);
-        // Every leaf as if wholly inside with its neighbours, in one write ...
+        // Every leaf as if wholly inside with its neighbours, in one write (its mask is not
+        // read: such a leaf keeps all it owns, see `Ctx::vmask_of`) ...
         let n = self.flags.len();
-        for_overwrite(out, n, 0);
+        reset(out, n, 0);
         for_overwrite(used, n, 0);
-        // In chunks, each a plain loop (rayon's per-element collect costs several times more).
-        out.par_chunks_mut(CHUNK)
-            .zip(used.par_chunks_mut(CHUNK))
-            .zip(self.flags.par_chunks(CHUNK))
-            .for_each(|((out, used), flags)| {
-                for ((o, u), &f) in out.iter_mut().zip(used.iter_mut()).zip(flags) {
-                    (*o, *u) = (0, OWNED[f as usize]);
-                }
-            });
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
         // later leaves (those holding a cell north or east of its SW cell); marks beyond the
         // chunk wait for the end.

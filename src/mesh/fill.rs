@@ -129,10 +129,11 @@ impl Plan {
 
 impl Ctx<'_> {
     /// The vertices leaf `i` owns and numbers: all of [`owned_all`], or with a mesh domain the
-    /// ones inside it (see `domain.rs`).
+    /// ones inside it (see `domain.rs`). A leaf the domain leaves alone keeps all it owns, so
+    /// its mask is not stored.
     #[inline]
     fn vmask_of<const DOMAIN: bool>(&self, i: usize) -> u8 {
-        if DOMAIN {
+        if DOMAIN && self.dleaf[i] != 0 {
             self.vused[i]
         } else {
             OWNED[self.flags[i] as usize]
@@ -160,7 +161,7 @@ impl Ctx<'_> {
         if bit == own::SW {
             // Numbered first by its owner (where numbered at all): no table needed.
             0
-        } else if DOMAIN {
+        } else if DOMAIN && self.dleaf[o] != 0 {
             pop(self.vused[o] & (bit - 1))
         } else {
             RANK_ALL[self.flags[o] as usize][bit.trailing_zeros() as usize] as u32

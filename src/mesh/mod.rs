@@ -125,7 +125,8 @@ struct Ctx<'a> {
     flags: Vec<u8>,
     /// With a domain: what it does at each leaf ([`LeafDomain::pack`]: 0 where nothing).
     dleaf: Vec<u16>,
-    /// With a domain: the vertices each leaf owns that lie in it (see `fill::own`).
+    /// With a domain: the vertices each leaf owns that lie in it (see `fill::own`), where
+    /// `dleaf` is not 0 (elsewhere the leaf keeps all it owns).
     vused: Vec<u8>,
 }
 
