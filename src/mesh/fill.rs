@@ -440,9 +440,8 @@ impl Ctx<'_> {
             // is the N or E neighbour, whose touching piece is inside; being larger than a
             // unit square, which alone the domain's boundary cuts, it is wholly inside and
             // keeps all it owns too.
-            let dom = if DOMAIN { self.leaf_domain(i) } else { None };
-            if let Some(d) = dom {
-                self.fill_leaf::<true>(i, cell, label, sh, out, Some(&d));
+            if DOMAIN && self.dleaf[i] != 0 {
+                self.fill_domain_leaf(i, cell, label, sh, out);
             } else if self.plain(i, cell) {
                 self.fill_plain(i, cell, label, sh, out);
             } else {
@@ -453,6 +452,23 @@ impl Ctx<'_> {
                 leaf += 1;
             }
         }
+    }
+
+    /// [`Ctx::fill_leaf`] for a leaf the domain does something at: few (they follow the
+    /// domain's boundary), so kept out of the chunk loop, whose every leaf would otherwise pay
+    /// for the registers this one needs.
+    #[cold]
+    #[inline(never)]
+    fn fill_domain_leaf(
+        &self,
+        i: usize,
+        cell: Option<&CellInfo>,
+        label: u32,
+        sh: &Shared<'_>,
+        out: &mut Out<'_>,
+    ) {
+        let d = self.leaf_domain(i);
+        self.fill_leaf::<true>(i, cell, label, sh, out, d.as_ref());
     }
 
     /// The owner `o` of leaf `k`'s NE corner, the leaf north of leaf `e` (the one holding the
