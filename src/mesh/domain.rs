@@ -65,6 +65,7 @@ impl DomainTree {
             flags,
             dleaf: Vec::new(),
             vused: Vec::new(),
+            dacted: Vec::new(),
         };
         // Its boundary runs along the sides of coarse leaves too (it refines only where it
         // crosses a square's open interior): a record belongs to the leaf holding its cell.
@@ -166,8 +167,8 @@ impl Ctx<'_> {
     /// leaf, which of the vertices it owns lie in the domain (bits of `fill::own`); and the
     /// chunks' counts of triangles and edges in `totals`, counted by the labels walk as if
     /// there were no domain, corrected where the domain changes them ([`Ctx::domain_counts`]).
-    /// Returns which chunks have leaves that may not keep all the vertices they own (the
-    /// chunks whose vertices [`Ctx::number_vertices`] numbers again).
+    /// Returns the leaves (in order) the domain does something at, those whose packed value
+    /// is not 0: the only ones that may not keep all the vertices they own.
     ///
     /// Most leaves lie wholly inside with their E and N neighbours: they keep all their own
     /// vertices and what the labels walk counted, and nothing needs to be read for them. Only
@@ -180,7 +181,7 @@ impl Ctx<'_> {
         out: &mut Vec<u16>,
         used: &mut Vec<u8>,
         totals: &mut [[u32; 4]],
-    ) -> Vec<bool> {
+    ) -> Vec<u32> {
         let slow = self.near_domain_boundary(outside);
         // Every leaf as if wholly inside with its neighbours, in one write (its mask is not
         // read: such a leaf keeps all it owns, see `Ctx::vmask_of`) ...
@@ -190,7 +191,7 @@ impl Ctx<'_> {
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
         // later leaves (those holding a cell north or east of its SW cell); marks beyond the
         // chunk wait for the end.
-        let (later, touched): (Vec<Marks>, Vec<bool>) = out
+        let (later, acted): (Vec<Marks>, Vec<Vec<u32>>) = out
             .par_chunks_mut(CHUNK)
             .zip(used.par_chunks_mut(CHUNK))
             .zip(totals.par_iter_mut())
@@ -200,9 +201,9 @@ impl Ctx<'_> {
                 let lo = slow.partition_point(|&i| (i as usize) < first);
                 let hi = slow.partition_point(|&i| (i as usize) < first + part.len());
                 let slow = &slow[lo..hi];
-                let mut later = Vec::new();
+                let (mut later, mut acted) = (Vec::new(), Vec::new());
                 let Some(&start) = slow.first() else {
-                    return (later, false);
+                    return (later, acted);
                 };
                 // Marked below, also by earlier leaves of the chunk.
                 for &i in slow {
@@ -237,14 +238,25 @@ impl Ctx<'_> {
                         });
                     }
                     part[j] = dom.pack(self.flags[i]);
+                    if part[j] != 0 {
+                        acted.push(i as u32);
+                    }
                 }
-                (later, true)
+                (later, acted)
             })
             .unzip();
         for (o, bit) in later.into_iter().flatten() {
             used[o as usize] |= bit;
         }
-        touched
+        acted.concat()
+    }
+
+    /// The leaves of `leaves` (a range of leaf indices) the domain does something at.
+    pub(super) fn acted_in(&self, leaves: Range<usize>) -> &[u32] {
+        let a = &self.dacted;
+        let lo = a.partition_point(|&i| (i as usize) < leaves.start);
+        let hi = a.partition_point(|&i| (i as usize) < leaves.end);
+        &a[lo..hi]
     }
 
     /// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than

@@ -259,30 +259,36 @@ impl Ctx<'_> {
         t[3] += (tr > 0) as u32;
     }
 
-    /// With a domain, once every leaf's kept vertices are marked: in the chunks that have
-    /// leaves not keeping all they own (`touched`), each leaf's first vertex within its chunk
-    /// into `vbase`, and the chunk's vertex count into `totals[..][0]`. (The labels walk
-    /// numbered every chunk as if all were kept, which the others do.)
-    pub(super) fn number_vertices(
-        &self,
-        vbase: &mut [u32],
-        totals: &mut [[u32; 4]],
-        touched: &[bool],
-    ) {
+    /// With a domain, once every leaf's kept vertices are marked: each leaf's first vertex
+    /// within its chunk in `vbase`, and the chunk's vertex count in `totals[..][0]`. The labels
+    /// walk numbered every leaf as keeping all it owns; only the leaves the domain acts at may
+    /// keep fewer, so the bases after each of them drop by what it does not keep.
+    pub(super) fn number_vertices(&self, vbase: &mut [u32], totals: &mut [[u32; 4]]) {
         vbase
             .par_chunks_mut(CHUNK)
             .zip(totals.par_iter_mut())
-            .zip(touched.par_iter())
             .enumerate()
-            .for_each(|(ci, ((vb, t), &touched))| {
-                if !touched || t[0] == u32::MAX {
+            .for_each(|(ci, (vb, t))| {
+                if t[0] == u32::MAX {
                     return;
                 }
-                t[0] = 0;
-                for (j, slot) in vb.iter_mut().enumerate() {
-                    *slot = t[0];
-                    t[0] += self.owned_count::<true>(ci * CHUNK + j);
+                let first = ci * CHUNK;
+                // Wrapping: the counts are exact modulo 2^32, and the true ones fit.
+                let (mut less, mut from) = (0u32, 0);
+                for &i in self.acted_in(first..first + vb.len()) {
+                    let (i, j) = (i as usize, i as usize - first);
+                    vb[from..=j]
+                        .iter_mut()
+                        .for_each(|v| *v = v.wrapping_sub(less));
+                    less = less
+                        .wrapping_add(self.owned_count::<false>(i))
+                        .wrapping_sub(self.owned_count::<true>(i));
+                    from = j + 1;
                 }
+                vb[from..]
+                    .iter_mut()
+                    .for_each(|v| *v = v.wrapping_sub(less));
+                t[0] = t[0].wrapping_sub(less);
             });
     }
 
@@ -430,6 +436,15 @@ impl Ctx<'_> {
     ) {
         let mut c = self.cell_cursor(leaves.start);
         let mut leaf = 0;
+        // The next leaf the domain acts at, by a comparison per leaf (no read).
+        let mut acted = if DOMAIN {
+            self.acted_in(leaves.clone())
+        } else {
+            &[]
+        }
+        .iter()
+        .map(|&i| i as usize);
+        let mut next = acted.next().unwrap_or(usize::MAX);
         for (i, &label) in leaves.zip(labs) {
             let cell = self.cell(i, &mut c);
             let before = out.nt;
@@ -440,7 +455,8 @@ impl Ctx<'_> {
             // is the N or E neighbour, whose touching piece is inside; being larger than a
             // unit square, which alone the domain's boundary cuts, it is wholly inside and
             // keeps all it owns too.
-            if DOMAIN && self.dleaf[i] != 0 {
+            if DOMAIN && i == next {
+                next = acted.next().unwrap_or(usize::MAX);
                 self.fill_domain_leaf(i, cell, label, sh, out);
             } else if self.plain(i, cell) {
                 self.fill_plain(i, cell, label, sh, out);

@@ -128,6 +128,8 @@ struct Ctx<'a> {
     /// With a domain: the vertices each leaf owns that lie in it (see `fill::own`), where
     /// `dleaf` is not 0 (elsewhere the leaf keeps all it owns).
     vused: Vec<u8>,
+    /// With a domain: the leaves where `dleaf` is not 0, in order.
+    dacted: Vec<u32>,
 }
 
 const CHUNK: usize = 1 << 12;
@@ -285,6 +287,7 @@ impl Mesh {
             flags,
             dleaf: std::mem::take(&mut scratch.dleaf),
             vused: std::mem::take(&mut scratch.vused),
+            dacted: Vec::new(),
         };
         let result = ctx.passes(layout, scratch, out);
         // The buffers go back for the next call.
@@ -348,7 +351,7 @@ impl Ctx<'_> {
                 std::mem::take(&mut self.dleaf),
                 std::mem::take(&mut self.vused),
             );
-            let touched = self.domain_leaves(
+            self.dacted = self.domain_leaves(
                 &scratch.dsides,
                 &outside,
                 &mut dleaf,
@@ -357,7 +360,7 @@ impl Ctx<'_> {
             );
             (self.dleaf, self.vused) = (dleaf, vused);
             lap(&mut times.domain);
-            self.number_vertices(&mut vbase, &mut totals, &touched);
+            self.number_vertices(&mut vbase, &mut totals);
         }
         scratch.dcells = dcells; // kept for the next call's domain
         let mut plan = self.plan_from(vbase, totals)?;
