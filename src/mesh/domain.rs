@@ -59,7 +59,6 @@ impl DomainTree {
         let ctx = Ctx {
             leaves: Cow::Owned(tree.into_leaves()),
             cells,
-            domain: false,
             east,
             north,
             flags,

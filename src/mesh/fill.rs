@@ -398,12 +398,12 @@ impl Ctx<'_> {
                 };
                 let first = ci * CHUNK;
                 let leaves = first..(first + CHUNK).min(n);
-                let (labs, start) = (&labs[leaves.clone()], toff[ci]);
-                if this.domain {
-                    this.fill_chunk::<true>(leaves, labs, &sh, &mut out, ls, start);
-                } else {
-                    this.fill_chunk::<false>(leaves, labs, &sh, &mut out, ls, start);
-                }
+                let mut firsts = Firsts {
+                    ls,
+                    start: toff[ci],
+                    next: 0,
+                };
+                this.fill_chunk(leaves, &labs[first..], &sh, &mut out, &mut firsts);
             });
             let next = (w + 1) * WAVE * CHUNK;
             if next < n {
@@ -421,52 +421,75 @@ impl Ctx<'_> {
         }
     }
 
-    /// Fills the leaves `leaves` (labels `labs`) of one chunk into `out`, and each one's first
-    /// triangle (`start` is the chunk's) into `ls`, for those that have triangles; with a
-    /// domain if `DOMAIN` (a type parameter, so that the fill without one tests nothing).
+    /// Fills the leaves `leaves` of one chunk (labels `labs`, from the chunk's first) into
+    /// `out`, noting each one's first triangle in `firsts`. The leaves the domain acts at, few
+    /// (they follow its boundary), are filled apart; the runs between them, and the whole
+    /// chunk without a domain, as if there were none, so that such a run tests nothing.
     #[inline]
-    fn fill_chunk<const DOMAIN: bool>(
+    fn fill_chunk(
         &self,
         leaves: Range<usize>,
         labs: &[u32],
         sh: &Shared<'_>,
         out: &mut Out<'_>,
-        ls: &mut [u32],
-        start: usize,
+        firsts: &mut Firsts<'_>,
     ) {
         let mut c = self.cell_cursor(leaves.start);
-        let mut leaf = 0;
-        // The next leaf the domain acts at, by a comparison per leaf (no read).
-        let mut acted = if DOMAIN {
-            self.acted_in(leaves.clone())
-        } else {
-            &[]
-        }
-        .iter()
-        .map(|&i| i as usize);
-        let mut next = acted.next().unwrap_or(usize::MAX);
-        for (i, &label) in leaves.zip(labs) {
-            let cell = self.cell(i, &mut c);
+        let mut from = leaves.start;
+        for &i in self.acted_in(leaves.clone()) {
+            let i = i as usize;
+            let run = from..i;
+            self.fill_run(
+                run.clone(),
+                &labs[run.start - leaves.start..],
+                &mut c,
+                sh,
+                out,
+                firsts,
+            );
             let before = out.nt;
-            // A leaf the domain leaves alone is filled as without one, with the domain's
-            // vertex bases: the ranks are the same. It keeps all it owns. Of another owner it
-            // takes the SW corner (rank 0 either way) or, where that owner is coarser, a
-            // midpoint of its S or W side; such an owner spans the leaf's N or E side, so it
-            // is the N or E neighbour, whose touching piece is inside; being larger than a
-            // unit square, which alone the domain's boundary cuts, it is wholly inside and
-            // keeps all it owns too.
-            if DOMAIN && i == next {
-                next = acted.next().unwrap_or(usize::MAX);
-                self.fill_domain_leaf(i, cell, label, sh, out);
-            } else if self.plain(i, cell) {
+            let cell = self.cell(i, &mut c);
+            self.fill_domain_leaf(i, cell, labs[i - leaves.start], sh, out);
+            firsts.note(before, out.nt);
+            from = i + 1;
+        }
+        let run = from..leaves.end;
+        self.fill_run(
+            run.clone(),
+            &labs[run.start - leaves.start..],
+            &mut c,
+            sh,
+            out,
+            firsts,
+        );
+    }
+
+    /// Fills the leaves `run` (labels `labs` from the run's first), which the domain, if any,
+    /// leaves alone, as if there were none: with the domain's vertex bases the ranks are the
+    /// same. Such a leaf keeps all it owns. Of another owner it takes the SW corner (rank 0
+    /// either way) or, where that owner is coarser, a midpoint of its S or W side; such an
+    /// owner spans the leaf's N or E side, so it is the N or E neighbour, whose touching piece
+    /// is inside; being larger than a unit square, which alone the domain's boundary cuts, it
+    /// is wholly inside and keeps all it owns too.
+    #[inline]
+    fn fill_run(
+        &self,
+        run: Range<usize>,
+        labs: &[u32],
+        c: &mut usize,
+        sh: &Shared<'_>,
+        out: &mut Out<'_>,
+        firsts: &mut Firsts<'_>,
+    ) {
+        for (i, &label) in run.zip(labs) {
+            let cell = self.cell(i, c);
+            let before = out.nt;
+            if self.plain(i, cell) {
                 self.fill_plain(i, cell, label, sh, out);
             } else {
                 self.fill_leaf::<false>(i, cell, label, sh, out, None);
             }
-            if out.nt > before {
-                ls[leaf] = (start + before) as u32;
-                leaf += 1;
-            }
+            firsts.note(before, out.nt);
         }
     }
 
@@ -714,6 +737,26 @@ struct Out<'a> {
     nv: usize,
     nt: usize,
     nb: usize,
+}
+
+/// Where a chunk's leaves that have triangles start among the triangles, in order.
+struct Firsts<'a> {
+    ls: &'a mut [u32],
+    /// The chunk's first triangle.
+    start: usize,
+    /// The next slot of `ls`.
+    next: usize,
+}
+
+impl Firsts<'_> {
+    /// Notes a leaf that took the triangles `before..after` of the chunk, if any.
+    #[inline]
+    fn note(&mut self, before: usize, after: usize) {
+        if after > before {
+            self.ls[self.next] = (self.start + before) as u32;
+            self.next += 1;
+        }
+    }
 }
 
 impl Sink for Out<'_> {

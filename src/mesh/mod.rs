@@ -117,8 +117,6 @@ struct Ctx<'a> {
     /// The features' boundary records (owned, so that the fill can give back the pages it has
     /// read for the last time; see [`Ctx::copper`]).
     cells: Vec<CellInfo>,
-    /// Whether the layout has a mesh domain (then `dleaf` and `vused` say what it keeps).
-    domain: bool,
     /// Leaf holding the cell east of / north of the leaf's SW corner, or NONE at the border.
     east: Vec<u32>,
     north: Vec<u32>,
@@ -281,7 +279,6 @@ impl Mesh {
         let mut ctx = Ctx {
             leaves,
             cells: std::mem::take(&mut scratch.cells),
-            domain: layout.domain().is_some(),
             east,
             north,
             flags,
