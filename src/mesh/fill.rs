@@ -436,32 +436,22 @@ impl Ctx<'_> {
     ) {
         let mut c = self.cell_cursor(leaves.start);
         let mut from = leaves.start;
-        for &i in self.acted_in(leaves.clone()) {
-            let i = i as usize;
-            let run = from..i;
-            self.fill_run(
-                run.clone(),
-                &labs[run.start - leaves.start..],
-                &mut c,
-                sh,
-                out,
-                firsts,
-            );
+        // Each acted leaf ends a run; the chunk's end ends the last.
+        let acted = self
+            .acted_in(leaves.clone())
+            .iter()
+            .map(|&i| Some(i as usize));
+        for stop in acted.chain([None]) {
+            let end = stop.unwrap_or(leaves.end);
+            let labs = &labs[from - leaves.start..];
+            self.fill_run(from..end, labs, &mut c, sh, out, firsts);
+            let Some(i) = stop else { break };
             let before = out.nt;
             let cell = self.cell(i, &mut c);
-            self.fill_domain_leaf(i, cell, labs[i - leaves.start], sh, out);
+            self.fill_domain_leaf(i, cell, labs[i - from], sh, out);
             firsts.note(before, out.nt);
             from = i + 1;
         }
-        let run = from..leaves.end;
-        self.fill_run(
-            run.clone(),
-            &labs[run.start - leaves.start..],
-            &mut c,
-            sh,
-            out,
-            firsts,
-        );
     }
 
     /// Fills the leaves `run` (labels `labs` from the run's first), which the domain, if any,
