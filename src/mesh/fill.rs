@@ -638,8 +638,7 @@ impl Ctx<'_> {
             at(north, own::SW)
         };
         let (sw, region) = (vbase[i], sh.material(label));
-        out.tri(sw, se, ne, region);
-        out.tri(sw, ne, nw, region);
+        out.tris([[sw, se, ne], [sw, ne, nw]], region);
         if let Some(c) = cell {
             // As `emit_leaf` writes them: its N and E sides are another cell's S and W.
             if c.sides[S] != 0 {
@@ -765,6 +764,15 @@ impl Sink for Out<'_> {
 }
 
 impl Out<'_> {
+    /// `K` triangles of one region, the slices' bounds checked once for all.
+    #[inline]
+    fn tris<const K: usize>(&mut self, t: [[u32; 3]; K], region: u32) {
+        let at = self.nt..self.nt + K;
+        self.ts[at.clone()].copy_from_slice(&t);
+        self.rs[at].fill(region);
+        self.nt += K;
+    }
+
     #[inline]
     fn vertex(&mut self, x: u32, y: u32) {
         self.vs[self.nv] = [x, y];
