@@ -127,6 +127,14 @@ impl Plan {
     }
 }
 
+/// Whether a leaf with flag byte `flags` and record `cell` is one [`Ctx::fill_plain`] writes
+/// and [`Ctx::count_leaf`] counts directly: no finer side, no side on the border of Q, no
+/// diagonal in its record.
+#[inline]
+fn plain(flags: u8, cell: Option<&CellInfo>) -> bool {
+    cell.is_none_or(|c| c.diag == 0) && flags == 0
+}
+
 impl Ctx<'_> {
     /// The vertices leaf `i` owns and numbers: all of [`owned_all`], or with a mesh domain the
     /// ones inside it (see `domain.rs`). A leaf the domain leaves alone keeps all it owns, so
@@ -235,7 +243,7 @@ impl Ctx<'_> {
         if t[0] == u32::MAX {
             return;
         }
-        if self.plain(i, cell) {
+        if plain(self.flags[i], cell) {
             // What `fill_plain` writes: its SW corner, two triangles, and the input edges its
             // record puts on its S or W side.
             let b = cell.map_or(0, |c| (c.sides[S] != 0) as u32 + (c.sides[W] != 0) as u32);
@@ -471,11 +479,24 @@ impl Ctx<'_> {
         out: &mut Out<'_>,
         firsts: &mut Firsts<'_>,
     ) {
-        for (i, &label) in run.zip(labs) {
-            let cell = self.cell(i, c);
+        // The run's own values of each leaf, sliced once (no bounds check per leaf).
+        let r = run.clone();
+        let own = (self.leaves[r.clone()].iter())
+            .zip(&self.east[r.clone()])
+            .zip(&self.north[r.clone()])
+            .zip(&self.flags[r.clone()])
+            .zip(&sh.vbase[r]);
+        for ((i, &label), ((((&key, &east), &north), &flags), &sw)) in run.zip(labs).zip(own) {
+            let cell = self.copper().at(key, c);
             let before = out.nt;
-            if self.plain(i, cell) {
-                self.fill_plain(i, cell, label, sh, out);
+            if plain(flags, cell) {
+                let leaf = Own {
+                    key,
+                    east,
+                    north,
+                    sw,
+                };
+                self.fill_plain(leaf, cell, label, sh, out);
             } else {
                 self.fill_leaf::<false>(i, cell, label, sh, out, None);
             }
@@ -591,16 +612,8 @@ impl Ctx<'_> {
         }
     }
 
-    /// Whether leaf `i` (with its record `cell`) is one [`Ctx::fill_plain`] writes and
-    /// [`Ctx::count_leaf`] counts directly: no finer side, no side on the border of Q, no
-    /// diagonal in its record.
-    #[inline]
-    fn plain(&self, i: usize, cell: Option<&CellInfo>) -> bool {
-        cell.is_none_or(|c| c.diag == 0) && self.flags[i] == 0
-    }
-
     /// [`Ctx::fill_leaf`] for the commonest leaves, three in four on a board: those
-    /// [`Ctx::plain`] picks (with a domain, among those it leaves alone). Such a leaf numbers
+    /// [`plain`] picks (with a domain, among those it leaves alone). Such a leaf numbers
     /// its SW corner only, is two triangles, and has boundary edges only where its record puts
     /// them on its S or W side; its other corners are its E, N and NE owners' SW corners or
     /// side midpoints, picked as in [`Ctx::vertices_by`]. (On the 1e6 board, where 73 % of
@@ -608,17 +621,21 @@ impl Ctx<'_> {
     #[inline]
     fn fill_plain(
         &self,
-        i: usize,
+        leaf: Own,
         cell: Option<&CellInfo>,
         label: u32,
         sh: &Shared<'_>,
         out: &mut Out<'_>,
     ) {
         let (vbase, shift) = (sh.vbase, sh.shift);
-        let k = self.leaves[i];
+        let Own {
+            key: k,
+            east,
+            north,
+            sw,
+        } = leaf;
         // Every leaf owns its SW corner.
         out.vertex(k.x() >> shift, k.y() >> shift);
-        let (east, north) = (self.east[i], self.north[i]);
         let at = |o: u32, bit: u8| self.index::<false>(o, bit, vbase);
         let at_ne = || {
             let (o, bit) = self.ne_owner(east, k);
@@ -637,7 +654,7 @@ impl Ctx<'_> {
         } else {
             at(north, own::SW)
         };
-        let (sw, region) = (vbase[i], sh.material(label));
+        let region = sh.material(label);
         out.tris([[sw, se, ne], [sw, ne, nw]], region);
         if let Some(c) = cell {
             // As `emit_leaf` writes them: its N and E sides are another cell's S and W.
@@ -726,6 +743,16 @@ struct Out<'a> {
     nv: usize,
     nt: usize,
     nb: usize,
+}
+
+/// What the short path reads of a leaf itself: its key, east and north links, and first
+/// vertex.
+#[derive(Clone, Copy)]
+struct Own {
+    key: Key,
+    east: u32,
+    north: u32,
+    sw: u32,
 }
 
 /// Where a chunk's leaves that have triangles start among the triangles, in order.
