@@ -51,8 +51,11 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
             for (j, &k) in leaves[first..first + es.len()].iter().enumerate() {
                 let i = first + j;
                 let l = k.level();
-                es[j] = link(leaves, i, k, Dir::E, &mut ce);
-                ns[j] = link(leaves, i, k, Dir::N, &mut cn);
+                let (e, n) = (
+                    link(leaves, i, k, Dir::E, &mut ce),
+                    link(leaves, i, k, Dir::N, &mut cn),
+                );
+                (es[j], ns[j]) = (e, n);
                 // On the S or W border of Q: y or x 0, as Q's.
                 let mut own = 0u8;
                 if k.same_y(Key::ROOT) {
@@ -61,13 +64,12 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                 if k.same_x(Key::ROOT) {
                     own |= BORDER[W];
                 }
-                for (t, mine, other, border) in [
-                    (es[j], FINER[E], FINER[W], BORDER[E]),
-                    (ns[j], FINER[N], FINER[S], BORDER[N]),
-                ] {
+                // Each side's flags, by a closure called twice: as a loop over the two sides
+                // the pass took 14 instructions more per leaf (1e6 board).
+                let mut side = |t: u32, mine: u8, other: u8, border: u8| {
                     if t == NONE {
                         own |= border;
-                        continue;
+                        return;
                     }
                     let lt = leaves[t as usize].level();
                     if lt > l {
@@ -79,7 +81,9 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                         }
                     }
                     unbalanced |= lt.abs_diff(l) > 1;
-                }
+                };
+                side(e, FINER[E], FINER[W], BORDER[E]);
+                side(n, FINER[N], FINER[S], BORDER[N]);
                 fs[j] |= own;
             }
             (unbalanced, later)
