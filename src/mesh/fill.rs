@@ -505,8 +505,8 @@ impl Ctx<'_> {
     }
 
     /// [`Ctx::fill_leaf`] for a leaf the domain does something at: few (they follow the
-    /// domain's boundary), so kept out of the chunk loop, whose every leaf would otherwise pay
-    /// for the registers this one needs.
+    /// domain's boundary), so not inlined into the chunk's loop (inlined, it cost every leaf
+    /// of the loop a few instructions).
     #[cold]
     #[inline(never)]
     fn fill_domain_leaf(
