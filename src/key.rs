@@ -143,6 +143,33 @@ pub(crate) const fn dilate(v: u32) -> u64 {
     x
 }
 
+/// A grid coordinate with its bits spread as [`dilate`] spreads them, stepped by one without
+/// spreading it again: the records of a ring's edges take a cell a unit step on each time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Dilated(u64);
+
+impl Dilated {
+    const EVEN: u64 = 0x5555_5555_5555_5555;
+
+    /// `v`, spread.
+    #[inline]
+    pub(crate) const fn new(v: u32) -> Dilated {
+        Dilated(dilate(v))
+    }
+
+    /// v + 1: the odd bits set, so that the carry runs through them.
+    #[inline]
+    pub(crate) const fn inc(self) -> Dilated {
+        Dilated((self.0 | !Self::EVEN).wrapping_add(1) & Self::EVEN)
+    }
+
+    /// v - 1, for v > 0: the borrow runs through the odd bits, which are clear.
+    #[inline]
+    pub(crate) const fn dec(self) -> Dilated {
+        Dilated(self.0.wrapping_sub(1) & Self::EVEN)
+    }
+}
+
 /// Gathers the even bit positions of `v` into a `u32` (the inverse of [`dilate`]).
 #[inline]
 pub(crate) const fn undilate(v: u64) -> u32 {
@@ -184,6 +211,13 @@ impl Key {
     #[inline]
     pub(crate) const fn from_xy(x: u32, y: u32, level: u32) -> Key {
         Key(((dilate(x) | (dilate(y) << 1)) << LEVEL_BITS) | level as u64)
+    }
+
+    /// [`Key::from_xy`] of the grid point `(x, y)` (spread) scaled to key units by `shift`
+    /// bits; the caller guarantees the invariants.
+    #[inline]
+    pub(crate) const fn from_dilated(x: Dilated, y: Dilated, shift: u32, level: u32) -> Key {
+        Key(((x.0 | y.0 << 1) << (2 * shift + LEVEL_BITS)) | level as u64)
     }
 
     /// The key whose raw `u64` is `raw`, if it satisfies the type's invariants.
@@ -530,6 +564,38 @@ mod tests {
             let m = (1u32 << MAX_LEVEL) - 1;
             refkey((x & m) / s * s, (y & m) / s * s, l)
         })
+    }
+
+    #[test]
+    fn dilated_steps_and_keys() {
+        for v in [
+            1u32,
+            2,
+            3,
+            4,
+            7,
+            8,
+            0x1555_5555,
+            0x2aaa_aaaa,
+            12345,
+            (1 << 31) - 1,
+        ] {
+            let d = Dilated::new(v);
+            assert_eq!(d.dec(), Dilated::new(v - 1), "{v}");
+            assert_eq!(d.inc(), Dilated::new(v + 1), "{v}");
+            assert_eq!(Dilated::new(v - 1).inc(), d);
+        }
+        assert_eq!(Dilated::new(0).inc(), Dilated::new(1));
+        for (x, y, d) in [
+            (0u32, 0u32, 0u32),
+            (3, 5, 3),
+            (1023, 17, 10),
+            (1 << 20, 7, 21),
+        ] {
+            let shift = MAX_LEVEL - d;
+            let k = Key::from_dilated(Dilated::new(x), Dilated::new(y), shift, d);
+            assert_eq!(k, Key::from_xy(x << shift, y << shift, d));
+        }
     }
 
     #[test]

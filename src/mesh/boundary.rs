@@ -6,7 +6,7 @@
 
 use rayon::prelude::*;
 
-use crate::key::{Key, MAX_LEVEL};
+use crate::key::{Dilated, Key, MAX_LEVEL};
 use crate::layout::geom::{ring_edges, steps, Layout, Point};
 use crate::pages::AnyBits;
 use crate::slices::{gather_buckets, reset, split_slices};
@@ -74,33 +74,42 @@ fn ring_records(
     left_inside: bool,
     r: &[Point],
     u: i64,
-    cell: impl Fn(i64, i64) -> Key,
+    cell: impl Fn(Dilated, Dilated) -> Key,
     mut emit: impl FnMut(Rec),
 ) {
     let tag = (fi + 1) << 1;
+    // One unit along an axis, in the direction `s` (-1, 0, 1).
+    let step = |v: Dilated, s: i64| match s {
+        1 => v.inc(),
+        -1 => v.dec(),
+        _ => v,
+    };
     for (a, b) in ring_edges(r) {
         let (st, n) = steps(a, b);
+        // The step's start p, spread (no dilation per cell), moved along with it; the cell it
+        // crosses has its lower-left corner at the smaller of p and q = p + st on each axis.
+        let (mut dx, mut dy) = (Dilated::new(a[0] as u32), Dilated::new(a[1] as u32));
         for t in 0..n {
             let (px, py) = (a[0] + t * st[0], a[1] + t * st[1]);
-            let (qx, qy) = (px + st[0], py + st[1]);
-            let (cx, cy) = (px.min(qx), py.min(qy));
+            let cx = if st[0] < 0 { dx.dec() } else { dx };
+            let cy = if st[1] < 0 { dy.dec() } else { dy };
             if st[1] == 0 {
                 // Horizontal: left of an eastward step is the cell above.
                 let above_inside = left_inside == (st[0] > 0);
                 if py < u {
-                    emit((cell(cx, py), S as u8, tag | above_inside as u32));
+                    emit((cell(cx, dy), S as u8, tag | above_inside as u32));
                 }
                 if py > 0 {
-                    emit((cell(cx, py - 1), N as u8, tag | !above_inside as u32));
+                    emit((cell(cx, dy.dec()), N as u8, tag | !above_inside as u32));
                 }
             } else if st[0] == 0 {
                 // Vertical: left of a northward step is the cell to the west.
                 let west_inside = left_inside == (st[1] > 0);
                 if px < u {
-                    emit((cell(px, cy), W as u8, tag | !west_inside as u32));
+                    emit((cell(dx, cy), W as u8, tag | !west_inside as u32));
                 }
                 if px > 0 {
-                    emit((cell(px - 1, cy), E as u8, tag | west_inside as u32));
+                    emit((cell(dx.dec(), cy), E as u8, tag | west_inside as u32));
                 }
             } else {
                 // Diagonal: the triangle above it is on the left of an eastward step.
@@ -109,6 +118,7 @@ fn ring_records(
                 let v = ((fi + 1) << 2) | (slash as u32) << 1 | upper_inside as u32;
                 emit((cell(cx, cy), 4, v));
             }
+            (dx, dy) = (step(dx, st[0]), step(dy, st[1]));
         }
     }
 }
@@ -149,7 +159,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let d = layout.size_log2();
     let u = layout.size() as i64;
     let shift = MAX_LEVEL - d;
-    let cell = |x: i64, y: i64| Key::from_xy((x as u32) << shift, (y as u32) << shift, d);
+    let cell = |x: Dilated, y: Dilated| Key::from_dilated(x, y, shift, d);
     // Rings with their feature and whether their left side is the interior.
     let rings: Vec<(u32, bool, &[Point])> = layout.rings().collect();
     let lens: Vec<usize> = rings
