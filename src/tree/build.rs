@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::key::{fill_gap, fill_gap_with, Key, MAX_LEVEL};
+use crate::key::{fill_gap, fill_gap_with, Dilated, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
 use crate::slices::{gather, gather_buckets, split_slices, Emit};
 use crate::tree::balance::union;
@@ -167,9 +167,8 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         return Vec::new();
     }
     let nb = 1i64 << (d - 1); // blocks per axis
-    let shift = MAX_LEVEL - d;
-    let key =
-        |bx: i64, by: i64| Key::from_xy((bx as u32 * 2) << shift, (by as u32 * 2) << shift, d - 1);
+                              // A block's corner is (2 bx, 2 by): its key from the block indices, spread, one bit more.
+    let shift = MAX_LEVEL - d + 1;
     // The block indices along one axis whose closed span [2b, 2b+2] contains coordinate v.
     let span = |v: i64| {
         let lo = if v % 2 == 0 { v / 2 - 1 } else { v / 2 };
@@ -196,11 +195,16 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         // The blocks each edge touches.
         |&(a, b), emit| {
             let (st, n) = steps(a, b);
+            // Stepped along in spread coordinates (no dilation per block).
             let mut rect = |(xl, xh): (i64, i64), (yl, yh): (i64, i64)| {
-                for by in yl..=yh {
-                    for bx in xl..=xh {
-                        emit.push(key(bx, by));
+                let mut y = Dilated::new(yl as u32);
+                for _ in yl..=yh {
+                    let mut x = Dilated::new(xl as u32);
+                    for _ in xl..=xh {
+                        emit.push(Key::from_dilated(x, y, shift, d - 1));
+                        x = x.inc();
                     }
+                    y = y.inc();
                 }
             };
             if st[0] == 0 || st[1] == 0 {
