@@ -168,6 +168,16 @@ impl Dilated {
     pub(crate) const fn dec(self) -> Dilated {
         Dilated(self.0.wrapping_sub(1) & Self::EVEN)
     }
+
+    /// v + s for a unit step `s` (-1, 0 or 1).
+    #[inline]
+    pub(crate) const fn step(self, s: i64) -> Dilated {
+        match s {
+            1 => self.inc(),
+            -1 => self.dec(),
+            _ => self,
+        }
+    }
 }
 
 /// Gathers the even bit positions of `v` into a `u32` (the inverse of [`dilate`]).
@@ -584,6 +594,7 @@ mod tests {
             assert_eq!(d.dec(), Dilated::new(v - 1), "{v}");
             assert_eq!(d.inc(), Dilated::new(v + 1), "{v}");
             assert_eq!(Dilated::new(v - 1).inc(), d);
+            assert_eq!((d.step(-1), d.step(0), d.step(1)), (d.dec(), d, d.inc()));
         }
         assert_eq!(Dilated::new(0).inc(), Dilated::new(1));
         for (x, y, d) in [

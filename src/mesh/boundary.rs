@@ -78,12 +78,6 @@ fn ring_records(
     mut emit: impl FnMut(Rec),
 ) {
     let tag = (fi + 1) << 1;
-    // One unit along an axis, in the direction `s` (-1, 0, 1).
-    let step = |v: Dilated, s: i64| match s {
-        1 => v.inc(),
-        -1 => v.dec(),
-        _ => v,
-    };
     for (a, b) in ring_edges(r) {
         let (st, n) = steps(a, b);
         // The step's start p, spread (no dilation per cell), moved along with it; the cell it
@@ -118,7 +112,7 @@ fn ring_records(
                 let v = ((fi + 1) << 2) | (slash as u32) << 1 | upper_inside as u32;
                 emit((cell(cx, cy), 4, v));
             }
-            (dx, dy) = (step(dx, st[0]), step(dy, st[1]));
+            (dx, dy) = (dx.step(st[0]), dy.step(st[1]));
         }
     }
 }

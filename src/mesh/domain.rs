@@ -30,6 +30,13 @@ use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
 use crate::slices::{for_overwrite, reset, split_slices};
 use crate::tree::{lower_bound_from, Balance, LinearTree};
 
+/// The entries of `sorted` (leaf indices, ascending) that lie in `r`.
+fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
+    let lo = sorted.partition_point(|&i| (i as usize) < r.start);
+    let hi = sorted.partition_point(|&i| (i as usize) < r.end);
+    &sorted[lo..hi]
+}
+
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
 
@@ -197,9 +204,7 @@ impl Ctx<'_> {
             .enumerate()
             .map(|(ci, ((part, used), t))| {
                 let first = ci * CHUNK;
-                let lo = slow.partition_point(|&i| (i as usize) < first);
-                let hi = slow.partition_point(|&i| (i as usize) < first + part.len());
-                let slow = &slow[lo..hi];
+                let slow = within(&slow, first..first + part.len());
                 let (mut later, mut acted) = (Vec::new(), Vec::new());
                 let Some(&start) = slow.first() else {
                     return (later, acted);
@@ -252,10 +257,7 @@ impl Ctx<'_> {
 
     /// The leaves of `leaves` (a range of leaf indices) the domain does something at.
     pub(super) fn acted_in(&self, leaves: Range<usize>) -> &[u32] {
-        let a = &self.dacted;
-        let lo = a.partition_point(|&i| (i as usize) < leaves.start);
-        let hi = a.partition_point(|&i| (i as usize) < leaves.end);
-        &a[lo..hi]
+        within(&self.dacted, leaves)
     }
 
     /// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than

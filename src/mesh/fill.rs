@@ -281,21 +281,22 @@ impl Ctx<'_> {
                     return;
                 }
                 let first = ci * CHUNK;
-                // Wrapping: the counts are exact modulo 2^32, and the true ones fit.
+                // Each acted leaf ends a run of bases that drop alike (itself included); the
+                // chunk's end ends the last. Wrapping: the counts are exact modulo 2^32, and
+                // the true ones fit.
+                let acted = self.acted_in(first..first + vb.len()).iter();
                 let (mut less, mut from) = (0u32, 0);
-                for &i in self.acted_in(first..first + vb.len()) {
-                    let (i, j) = (i as usize, i as usize - first);
-                    vb[from..=j]
+                for stop in acted.map(|&i| Some(i as usize - first)).chain([None]) {
+                    let end = stop.map_or(vb.len(), |j| j + 1);
+                    vb[from..end]
                         .iter_mut()
                         .for_each(|v| *v = v.wrapping_sub(less));
+                    let Some(j) = stop else { break };
                     less = less
-                        .wrapping_add(self.owned_count::<false>(i))
-                        .wrapping_sub(self.owned_count::<true>(i));
-                    from = j + 1;
+                        .wrapping_add(self.owned_count::<false>(first + j))
+                        .wrapping_sub(self.owned_count::<true>(first + j));
+                    from = end;
                 }
-                vb[from..]
-                    .iter_mut()
-                    .for_each(|v| *v = v.wrapping_sub(less));
                 t[0] = t[0].wrapping_sub(less);
             });
     }
