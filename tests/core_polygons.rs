@@ -51,15 +51,15 @@ proptest! {
         let lin = LinearTree::from_layout(&l);
         lin.validate().unwrap();
         let ptr = PointerTree::from_layout(&l);
-        let pl = ptr.leaves();
-        prop_assert_eq!(lin.leaves(), pl.as_slice());
+        // Whole trees: the leaves, and the deepest level kept beside them (scanned for the
+        // pointer tree's).
+        prop_assert_eq!(&lin, &ptr.to_linear());
         check_split_rule(&l, &lin);
         for kind in [Balance::Edge, Balance::Corner] {
             let lb = lin.balance(kind);
             let mut pb = ptr.clone();
             pb.balance(kind);
-            let pbl = pb.leaves();
-            prop_assert_eq!(lb.leaves(), pbl.as_slice());
+            prop_assert_eq!(&lb, &pb.to_linear());
             prop_assert!(lb.is_balanced(kind));
             prop_assert_eq!(&lb.balance(kind), &lb);
         }
@@ -195,8 +195,9 @@ proptest! {
         let Some(layout) = layout else { return Ok(()) };
         let lin = LinearTree::from_layout(&layout);
         let ptr = PointerTree::from_layout(&layout);
-        let pl = ptr.leaves();
-        prop_assert_eq!(lin.leaves(), pl.as_slice());
+        // Whole trees: the leaves, and the deepest level kept beside them (scanned for the
+        // pointer tree's).
+        prop_assert_eq!(&lin, &ptr.to_linear());
         let _ = lin.balance(Balance::Edge);
         let mut pb = ptr.clone();
         pb.balance(Balance::Edge);

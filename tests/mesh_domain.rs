@@ -13,13 +13,12 @@ use proptest::strategy::ValueTree;
 fn mesh_both(l: &Layout) -> Mesh {
     let t = LinearTree::from_layout(l);
     let mut p = PointerTree::from_layout(l);
-    assert_eq!(
-        p.to_linear().leaves(),
-        t.leaves(),
-        "unbalanced trees differ"
-    );
+    // Whole trees: the leaves and the deepest level the build keeps beside them (the pointer
+    // tree's found by a scan).
+    assert_eq!(p.to_linear(), t, "unbalanced trees differ");
     let t = t.balance(Balance::Edge);
     p.balance(Balance::Edge);
+    assert_eq!(p.to_linear(), t, "balanced trees differ");
     let m = Mesh::from_tree(l, &t).unwrap();
     if let Err(e) = m.validate(l) {
         panic!("{e}");

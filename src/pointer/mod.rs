@@ -391,7 +391,7 @@ impl PointerTree {
 
     /// The equivalent linear tree.
     pub fn to_linear(&self) -> LinearTree {
-        LinearTree::from_sorted_unchecked(self.size_log2, self.leaves())
+        LinearTree::from_sorted_scanned(self.size_log2, self.leaves())
     }
 }
 

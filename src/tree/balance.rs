@@ -585,7 +585,8 @@ impl LinearTree {
             leaves_from_sets(&sets, &mut buf);
         }
         (
-            LinearTree::from_sorted_unchecked(self.size_log2(), buf),
+            // Balance splits a leaf only for a neighbour two levels finer: none gets deeper.
+            LinearTree::from_sorted_unchecked(self.size_log2(), buf, self.depth()),
             stats,
         )
     }

@@ -69,7 +69,7 @@ impl PointTree {
         }
         let leaves = point_leaves(&cells);
         Ok(PointTree {
-            tree: LinearTree::from_sorted_unchecked(size_log2, leaves),
+            tree: LinearTree::from_sorted_scanned(size_log2, leaves),
             cells,
             points: points.to_vec(),
         })
@@ -333,7 +333,7 @@ impl LinearTree {
         let d = layout.size_log2();
         let blocks = all_blocks(layout);
         if blocks.is_empty() {
-            return LinearTree::from_sorted_unchecked(d, vec![Key::ROOT]);
+            return LinearTree::from_sorted_unchecked(d, vec![Key::ROOT], 0);
         }
         // Each chunk of blocks hands out its leaves: the gap before each block, its children.
         const CHUNK: usize = 1 << 12;
@@ -353,7 +353,9 @@ impl LinearTree {
         gather(&mut leaves, &chunks, Key::ROOT, |&(ci, ch), emit| {
             chunk_leaves(ci, ch, emit)
         });
-        LinearTree::from_sorted_unchecked(d, leaves)
+        // The deepest leaves are the children of the deepest blocks (the gaps' are coarser).
+        let depth = blocks.iter().map(|b| b.level() + 1).max().unwrap_or(0);
+        LinearTree::from_sorted_unchecked(d, leaves, depth)
     }
 }
 

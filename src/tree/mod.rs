@@ -31,6 +31,14 @@ use crate::key::{Dir, Key, MAX_LEVEL};
 pub struct LinearTree {
     size_log2: u32,
     leaves: Vec<Key>,
+    /// The deepest leaf level, kept beside the leaves: the balance and the mesh ask for it, and
+    /// a scan of the keys for it cost three passes over them per pipeline run.
+    depth: u32,
+}
+
+/// The deepest level among `leaves` (0 for none).
+fn deepest(leaves: &[Key]) -> u32 {
+    leaves.iter().map(|k| k.level()).max().unwrap_or(0)
 }
 
 /// Index of the last key `<= cell` in a sorted slice whose first key is `<= cell`, searching
@@ -150,26 +158,39 @@ impl LinearTree {
         Ok(LinearTree {
             size_log2,
             leaves: vec![Key::ROOT],
+            depth: 0,
         })
     }
 
     /// A tree from leaf keys, checked with [`LinearTree::validate`].
     pub fn from_leaves(size_log2: u32, leaves: Vec<Key>) -> Result<LinearTree, Error> {
         let t = LinearTree::root(size_log2)?;
-        let t = LinearTree { leaves, ..t };
+        let depth = deepest(&leaves);
+        let t = LinearTree { leaves, depth, ..t };
         t.validate()?;
         Ok(t)
     }
 
-    /// A tree from leaves the caller knows to be valid.
-    pub(crate) fn from_sorted_unchecked(size_log2: u32, leaves: Vec<Key>) -> LinearTree {
-        debug_assert!(LinearTree {
+    /// A tree from leaves the caller knows to be valid, whose deepest level it knows too.
+    pub(crate) fn from_sorted_unchecked(
+        size_log2: u32,
+        leaves: Vec<Key>,
+        depth: u32,
+    ) -> LinearTree {
+        debug_assert_eq!(depth, deepest(&leaves));
+        let t = LinearTree {
             size_log2,
-            leaves: leaves.clone()
-        }
-        .validate()
-        .is_ok());
-        LinearTree { size_log2, leaves }
+            leaves,
+            depth,
+        };
+        debug_assert!(t.validate().is_ok());
+        t
+    }
+
+    /// [`LinearTree::from_sorted_unchecked`], its deepest level found by a scan.
+    pub(crate) fn from_sorted_scanned(size_log2: u32, leaves: Vec<Key>) -> LinearTree {
+        let depth = deepest(&leaves);
+        LinearTree::from_sorted_unchecked(size_log2, leaves, depth)
     }
 
     /// D, where U = 2^D.
@@ -199,7 +220,7 @@ impl LinearTree {
 
     /// The deepest leaf level.
     pub fn depth(&self) -> u32 {
-        self.leaves.iter().map(|k| k.level()).max().unwrap_or(0)
+        self.depth
     }
 
     /// Checks the invariants: sorted, disjoint, complete.
