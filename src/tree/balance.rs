@@ -495,8 +495,23 @@ fn emit_subtree(sets: &[Vec<Key>], root: Key, out: &mut [Key]) {
     let mut n = 0;
     while let Some(q) = stack.pop() {
         if take_if_internal(sets, &mut cursors, q) {
-            for i in (0..4).rev() {
-                stack.push(q.child_unchecked(i));
+            // The next internal node of the children's level not taken yet is the first at or
+            // after q's first child: when it lies beyond q (or there is none, as below the
+            // deepest set), the four children are leaves, written at once (most internal
+            // nodes are such).
+            let l = q.level() as usize + 1;
+            let leaves = sets
+                .get(l)
+                .is_none_or(|s| s.get(cursors[l]).is_none_or(|&k| k > q.last_cell()));
+            if leaves {
+                for (i, o) in out[n..n + 4].iter_mut().enumerate() {
+                    *o = q.child_unchecked(i as u32);
+                }
+                n += 4;
+            } else {
+                for i in (0..4).rev() {
+                    stack.push(q.child_unchecked(i));
+                }
             }
         } else {
             out[n] = q;
