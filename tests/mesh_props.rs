@@ -140,3 +140,28 @@ fn imbalance_along_a_side_is_refused() {
     assert!(Mesh::from_tree(&l, &t).is_err());
     assert!(Mesh::from_tree(&l, &t.balance(Balance::Edge)).is_ok());
 }
+
+#[test]
+fn imbalance_at_either_end_of_a_link_is_refused() {
+    use mortonmesh::Key;
+    let q = Key::ROOT.children().unwrap();
+    let (sw, se) = (q[0].children().unwrap(), q[1].children().unwrap());
+    // The SE quadrant a leaf; west of it, SW's SE child split again: leaves two levels finer
+    // than their east neighbour, which only their east links see (the coarse leaf's sides
+    // checked on their own are its E and N).
+    let mut west = vec![sw[0]];
+    west.extend(sw[1].children().unwrap());
+    west.extend([sw[2], sw[3], q[1], q[2], q[3]]);
+    // The SW quadrant a leaf; east of it, SE's SW child split again: the first leaf along its
+    // E side two levels finer.
+    let mut east = vec![q[0]];
+    east.extend(se[0].children().unwrap());
+    east.extend([se[1], se[2], se[3], q[2], q[3]]);
+    let l = Layout::empty(3).unwrap();
+    for leaves in [west, east] {
+        let t = LinearTree::from_leaves(3, leaves).unwrap();
+        assert!(!t.is_balanced(Balance::Edge));
+        assert!(Mesh::from_tree(&l, &t).is_err());
+        assert!(Mesh::from_tree(&l, &t.balance(Balance::Edge)).is_ok());
+    }
+}

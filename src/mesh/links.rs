@@ -28,8 +28,10 @@ pub(super) struct Links {
     pub flags: Vec<u8>,
 }
 
-/// Fills `into` with the links of the leaves (its buffers reused); an error if two
-/// edge-neighbours differ by more than one level.
+/// Fills `into` with the links of the leaves (its buffers reused); an error if a leaf's E or
+/// N neighbour is two or more levels coarser. (One two or more levels finer is left to the
+/// counts' side check, `Ctx::side_balanced`, which sees it too: checking it here as well cost
+/// 3 instructions per leaf.)
 pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     let n = leaves.len();
     let Links { east, north, flags } = into;
@@ -79,8 +81,8 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                             Some(f) => *f |= other,
                             None => later.push((t, other)),
                         }
+                        unbalanced |= lt + 1 < l;
                     }
-                    unbalanced |= lt.abs_diff(l) > 1;
                 };
                 side(e, FINER[E], FINER[W], BORDER[E]);
                 side(n, FINER[N], FINER[S], BORDER[N]);

@@ -146,9 +146,11 @@ impl Ctx<'_> {
         Some(gallop(&self.leaves, i, cell))
     }
 
-    /// Where a side is finer, its second leaf is one level finer too. (The links already saw
-    /// the first leaf of every side; together these make the balance check complete: every
-    /// side is seen from its coarser or equal leaf.)
+    /// Where a side is finer, its second leaf is one level finer (then so is the first: were
+    /// it finer still, so would be the leaf after it, in the same quadrant). With the links'
+    /// check of coarser neighbours this makes the balance check complete: a leaf two or more
+    /// levels finer than its neighbour lies across the neighbour's E or N side (seen here) or
+    /// has the neighbour across its own E or N side (seen by the links).
     #[inline]
     fn side_balanced(&self, i: usize) -> bool {
         let f = self.flags[i];
