@@ -145,10 +145,11 @@ fn within_bucket(p: u128, d: u32, below: u32) -> u32 {
 ///
 /// The records are sorted by a radix step fused into their generation: groups of rings count
 /// their records per bucket of the cells' top Morton bits, then write each record straight
-/// into its group's slice of its bucket; each bucket (a few thousand records) is then sorted on
-/// its own, in cache. The sort is total (the value breaks ties, which only an invalid layout
-/// could have: the features' boundaries are disjoint), so the result does not depend on how
-/// the rings were grouped, that is on the threads.
+/// into its group's slice of its bucket, in the rings' order; each bucket (a few thousand
+/// records) is then sorted on its own, in cache, by a stable sort. Two records of one cell and
+/// field (which only an invalid layout has: the features' boundaries are disjoint) thus keep
+/// the rings' order, so the result does not depend on how the rings were grouped, that is on
+/// the threads.
 pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let d = layout.size_log2();
     let u = layout.size() as i64;
@@ -219,10 +220,10 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         });
 }
 
-/// Sorts one bucket's packed records (see [`packed`]) in their integer order: a stable LSD
-/// radix sort by `rest` (`width` bits: the cell within the bucket and the field), then each run
-/// of equal cell and field (only an invalid layout has one) by value. Wide keys (very fine
-/// grids) take a comparison sort.
+/// Sorts one bucket's packed records (see [`packed`]) by cell and field: a stable LSD radix
+/// sort by `rest` (`width` bits: the cell within the bucket and the field). Wide keys (very
+/// fine grids) and small buckets take a comparison sort in the records' integer order (total:
+/// by value where cell and field tie).
 fn sort_bucket(b: &mut [u128], scratch: &mut Vec<u128>, width: u32, rest: impl Fn(u128) -> u32) {
     const DIGIT: u32 = 11;
     if width > 2 * DIGIT || b.len() < 64 {
@@ -254,12 +255,6 @@ fn sort_bucket(b: &mut [u128], scratch: &mut Vec<u128>, width: u32, rest: impl F
     }
     if passes % 2 == 1 {
         dst.copy_from_slice(src);
-        src = dst;
-    }
-    for run in src.chunk_by_mut(|x, y| x >> 64 == y >> 64) {
-        if run.len() > 1 {
-            run.sort_unstable();
-        }
     }
 }
 
@@ -269,9 +264,10 @@ mod tests {
     use crate::layout::geom::{Feature, Polygon};
 
     #[test]
-    fn bucket_sort_is_the_integer_order() {
+    fn bucket_sort_is_stable_by_cell_and_field() {
         // Random records of unit cells at level d, with repeated (cell, field) pairs whose
-        // values differ: the radix sort (one pass or two) and the comparison sort must agree.
+        // values differ: the radix sort (one pass or two) orders them as a stable sort by cell
+        // and field does; a small bucket takes the records' integer order.
         let mut s = 0x2545_f491_4f6c_dd1d_u64;
         let mut next = move || {
             s ^= s << 13;
@@ -279,7 +275,7 @@ mod tests {
             s ^= s << 17;
             s
         };
-        for (d, len) in [(4, 100), (7, 300), (9, 2000), (13, 5000)] {
+        for (d, len) in [(4, 100), (7, 300), (9, 2000), (13, 5000), (9, 40)] {
             let below = 2 * d - (2 * d).min(10);
             // One bucket: the top bits fixed, the others random.
             let top = next() % (1 << (2 * d - below));
@@ -291,7 +287,11 @@ mod tests {
                 })
                 .collect();
             let mut want = recs.clone();
-            want.sort_unstable();
+            if len < 64 {
+                want.sort_unstable();
+            } else {
+                want.sort_by_key(|p| p >> 64);
+            }
             let mut got = recs;
             sort_bucket(&mut got, &mut Vec::new(), below + 3, |p| {
                 within_bucket(p, d, below)
