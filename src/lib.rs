@@ -65,6 +65,8 @@ pub mod pointer;
 #[allow(unsafe_code)]
 mod python;
 mod slices;
+#[cfg(test)]
+mod testing;
 mod tree;
 
 pub use error::Error;

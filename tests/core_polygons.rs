@@ -129,6 +129,41 @@ fn large_board_parallel_paths_match_pointer() {
     assert_eq!(a.0.leaves(), p.leaves().as_slice());
 }
 
+#[test]
+fn small_polygons_on_deep_grids_match_pointer() {
+    // A few polygons on grids of 2^14 .. 2^29 units (the deepest): the split blocks are sparse in their
+    // Morton buckets (or the buckets too wide for a bitmap), so the build sorts them.
+    use mortonmesh::{Feature, Polygon};
+    for d in [14, 20, MAX_LEVEL] {
+        let at = (1i64 << (d - 1)) - 7;
+        let octagon = Polygon::new(
+            vec![
+                [at + 3, at],
+                [at + 7, at],
+                [at + 10, at + 3],
+                [at + 10, at + 7],
+                [at + 7, at + 10],
+                [at + 3, at + 10],
+                [at, at + 7],
+                [at, at + 3],
+            ],
+            vec![],
+        );
+        let pad = Polygon::rect(5, 9, 23, 12);
+        let f = |name: &str, p| Feature {
+            name: name.into(),
+            material: 1,
+            polygons: vec![p],
+        };
+        let l = Layout::new(d, vec![f("octagon", octagon), f("pad", pad)]).unwrap();
+        let lin = LinearTree::from_layout(&l);
+        let mut ptr = PointerTree::from_layout(&l);
+        assert_eq!(lin, ptr.to_linear(), "d = {d}");
+        ptr.balance(Balance::Edge);
+        assert_eq!(lin.balance(Balance::Edge), ptr.to_linear(), "d = {d}");
+    }
+}
+
 /// Octilinear rings that break the geometric rules as often as not: rectangles and diamonds
 /// anywhere (overlapping, touching, nested), bow-ties (self-crossing), all inside Q.
 fn arb_wild_ring(u: i64) -> impl Strategy<Value = Vec<[i64; 2]>> {

@@ -268,13 +268,7 @@ mod tests {
         // Random records of unit cells at level d, with repeated (cell, field) pairs whose
         // values differ: the radix sort (one pass or two) orders them as a stable sort by cell
         // and field does; a small bucket takes the records' integer order.
-        let mut s = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let mut next = crate::testing::xorshift(0x2545_f491_4f6c_dd1d_u64);
         for (d, len) in [(4, 100), (7, 300), (9, 2000), (13, 5000), (9, 40)] {
             let below = 2 * d - (2 * d).min(10);
             // One bucket: the top bits fixed, the others random.

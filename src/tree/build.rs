@@ -220,18 +220,58 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
             }
         },
     );
-    let mut buckets = split_slices(&mut raw, &lens);
-    buckets.par_iter_mut().for_each(|b| b.sort_unstable());
-    // Equal blocks share a bucket, where they are now neighbours.
+    let buckets: Vec<&[Key]> = split_slices(&mut raw, &lens)
+        .into_par_iter()
+        .enumerate()
+        .map_init(Vec::new, |marks, (i, b)| {
+            let n = sort_distinct(b, marks, (i as u64) << below, below, d - 1);
+            &b[..n]
+        })
+        .collect();
     let mut blocks = Vec::new();
     gather(&mut blocks, &buckets, Key::ROOT, |b, emit| {
-        for (j, &k) in b.iter().enumerate() {
-            if j == 0 || b[j - 1] != k {
-                emit.push(k);
-            }
-        }
+        b.iter().for_each(|&k| emit.push(k))
     });
     blocks
+}
+
+/// Sorts one bucket of keys at `level` (their places in the level all `top` plus fewer than
+/// 2^`below`) and drops repeats, into its first elements; returns how many. Where the bucket
+/// is dense in its places (as the split blocks of any board are), by marking them in a bitmap
+/// (`marks`, reused) read back in order, instead of a comparison sort.
+fn sort_distinct(b: &mut [Key], marks: &mut Vec<u64>, top: u64, below: u32, level: u32) -> usize {
+    let places = 1usize << below.min(63);
+    if below > 20 || places / 64 > 4 * b.len() + 64 {
+        b.sort_unstable();
+        let mut n = 0;
+        for i in 0..b.len() {
+            if n == 0 || b[n - 1] != b[i] {
+                b[n] = b[i];
+                n += 1;
+            }
+        }
+        return n;
+    }
+    // A word per 64 places, by hand: with bitvec's `set` and `iter_ones` the whole run took
+    // more instructions than with the comparison sort (1e6 board: 958 M against 955 M; by
+    // hand 941 M).
+    marks.clear();
+    marks.resize(places.div_ceil(64), 0);
+    for k in b.iter() {
+        let p = k.index_in_level() - top;
+        marks[(p >> 6) as usize] |= 1 << (p & 63);
+    }
+    let mut n = 0;
+    for (w, &word) in marks.iter().enumerate() {
+        let mut bits = word;
+        while bits != 0 {
+            let p = (w as u64) << 6 | bits.trailing_zeros() as u64;
+            b[n] = Key::from_index_in_level(top + p, level);
+            n += 1;
+            bits &= bits - 1;
+        }
+    }
+    n
 }
 
 /// The deepest squares whose *open interior* meets the boundary of the layout's mesh domain
@@ -420,5 +460,36 @@ mod tests {
         let units = t.leaves().iter().filter(|k| k.level() == 3).count();
         assert_eq!(units, 48);
         assert_eq!(t.len(), 48 + 4);
+    }
+
+    /// Both ways of [`sort_distinct`] (a bitmap where the bucket is dense in its places, else
+    /// a comparison sort) give the bucket's distinct keys in order, on buckets with repeats.
+    #[test]
+    fn sort_distinct_both_ways() {
+        let mut next = crate::testing::xorshift(0x9e37_79b9_7f4a_7c15_u64);
+        let mut marks = Vec::new();
+        // (places' bits, keys): dense, sparse, and too many places for a bitmap.
+        for (below, len) in [
+            (6, 500),
+            (10, 3000),
+            (14, 5000),
+            (16, 50),
+            (24, 2000),
+            (40, 300),
+        ] {
+            let level = 25;
+            let top = 5u64 << below;
+            // Drawn from half as many places: repeats.
+            let pool: Vec<u64> = (0..len / 2).map(|_| next() % (1 << below)).collect();
+            let mut b: Vec<Key> = (0..len)
+                .map(|_| Key::from_index_in_level(top + pool[next() as usize % pool.len()], level))
+                .collect();
+            let mut want = b.clone();
+            want.sort_unstable();
+            want.dedup();
+            assert!(want.len() < b.len());
+            let n = sort_distinct(&mut b, &mut marks, top, below, level);
+            assert_eq!(&b[..n], &want[..], "below = {below}");
+        }
     }
 }
