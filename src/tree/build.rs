@@ -166,8 +166,9 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
     if d == 0 {
         return Vec::new();
     }
-    let nb = 1i64 << (d - 1); // blocks per axis
-                              // A block's corner is (2 bx, 2 by): its key from the block indices, spread, one bit more.
+    // Blocks per axis. A block's corner is (2 bx, 2 by): its key from the block indices,
+    // spread, one bit more.
+    let nb = 1i64 << (d - 1);
     let shift = MAX_LEVEL - d + 1;
     // The block indices along one axis whose closed span [2b, 2b+2] contains coordinate v.
     let span = |v: i64| {
