@@ -101,6 +101,13 @@ impl<T> Emit<'_, T> {
     }
 }
 
+/// How many top bits to bucket about `n` elements by, for [`gather_buckets`]: at most 10
+/// (1024 buckets, each sorted on its own in cache on a large board), and few enough that a
+/// bucket holds some hundreds (a small board would otherwise pay mostly for empty buckets).
+pub(crate) fn bucket_bits(n: usize) -> u32 {
+    (n / 256).max(1).ilog2().min(10)
+}
+
 /// [`gather`] with the elements grouped by bucket: each goes to bucket `bucket(&t)` (< `nb`),
 /// the buckets follow each other in order, and within a bucket the elements keep the order of
 /// the groups and items that handed them out. Returns the buckets' lengths. Each group (a run

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use crate::key::{Dilated, Key, MAX_LEVEL};
 use crate::layout::geom::{ring_edges, steps, Layout, Point};
 use crate::pages::AnyBits;
-use crate::slices::{gather_buckets, reset, split_slices};
+use crate::slices::{bucket_bits, gather_buckets, reset, split_slices};
 
 /// Sides of a cell, in counter-clockwise order from the bottom.
 pub(crate) const S: usize = 0;
@@ -175,7 +175,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     starts.push(rings.len());
     let group_rings: Vec<&[(u32, bool, &[Point])]> =
         starts.windows(2).map(|w| &rings[w[0]..w[1]]).collect();
-    let bits = (2 * d).min(10);
+    let bits = (2 * d).min(bucket_bits(total));
     // A record's bucket: the top `bits` of its cell's place in Morton order.
     let below = 2 * d - bits;
     let bucket = |p: &u128| (unpacked(*p, d).0.index_in_level() >> below) as usize;

@@ -533,14 +533,17 @@ fn count_leaves(sets: &[Vec<Key>], root: Key) -> usize {
 
 /// Streams out the leaves of the tree whose internal nodes are `sets` into `out`.
 fn leaves_from_sets(sets: &[Vec<Key>], out: &mut Vec<Key>) {
-    // Cut the tree at a level with enough subtrees to keep both cores busy.
-    const CUT: u32 = 5;
+    // Cut the tree at a level with enough subtrees to keep both cores busy: one per thousand
+    // leaves or so, at most 4^5 (each costs a few searches per level, which on a small board
+    // were most of the walk).
+    let leaves = 1 + 3 * sets.iter().map(Vec::len).sum::<usize>();
+    let cut = ((leaves / 1024).max(1).ilog2() / 2).min(5);
     let mut tasks = Vec::new();
     let mut stack = vec![Key::ROOT];
     while let Some(q) = stack.pop() {
         let l = q.level() as usize;
         let internal = l < sets.len() && sets[l].binary_search(&q).is_ok();
-        if internal && q.level() < CUT {
+        if internal && q.level() < cut {
             for i in (0..4).rev() {
                 stack.push(q.child_unchecked(i));
             }

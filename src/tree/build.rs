@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{fill_gap, fill_gap_with, Dilated, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
-use crate::slices::{gather, gather_buckets, split_slices, Emit};
+use crate::slices::{bucket_bits, gather, gather_buckets, split_slices, Emit};
 use crate::tree::balance::union;
 use crate::tree::{point_cell, LinearTree};
 
@@ -183,7 +183,9 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         .div_ceil(4 * rayon::current_num_threads())
         .max(1);
     let groups: Vec<&[(Point, Point)]> = edges.chunks(group).collect();
-    let bits = (2 * (d - 1)).min(10);
+    // About two blocks per unit step of the boundary.
+    let unit_steps: i64 = edges.iter().map(|&(a, b)| steps(a, b).1).sum();
+    let bits = (2 * (d - 1)).min(bucket_bits(2 * unit_steps as usize));
     let below = 2 * (d - 1) - bits;
     let bucket = |k: &Key| (k.index_in_level() >> below) as usize;
     let mut raw = Vec::new();
