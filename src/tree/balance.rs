@@ -536,8 +536,7 @@ fn leaves_from_sets(sets: &[Vec<Key>], out: &mut Vec<Key>) {
     // Cut the tree at a level with enough subtrees to keep both cores busy: one per thousand
     // leaves or so, at most 4^5 (each costs a few searches per level, which on a small board
     // were most of the walk).
-    let leaves = 1 + 3 * sets.iter().map(Vec::len).sum::<usize>();
-    let cut = ((leaves / 1024).max(1).ilog2() / 2).min(5);
+    let cut = ((count_leaves(sets, Key::ROOT) / 1024).max(1).ilog2() / 2).min(5);
     let mut tasks = Vec::new();
     let mut stack = vec![Key::ROOT];
     while let Some(q) = stack.pop() {

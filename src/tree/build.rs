@@ -184,8 +184,7 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
         .max(1);
     let groups: Vec<&[(Point, Point)]> = edges.chunks(group).collect();
     // About two blocks per unit step of the boundary.
-    let unit_steps: i64 = edges.iter().map(|&(a, b)| steps(a, b).1).sum();
-    let bits = (2 * (d - 1)).min(bucket_bits(2 * unit_steps as usize));
+    let bits = (2 * (d - 1)).min(bucket_bits(2 * layout.perimeter_steps() as usize));
     let below = 2 * (d - 1) - bits;
     let bucket = |k: &Key| (k.index_in_level() >> below) as usize;
     let mut raw = Vec::new();
@@ -243,8 +242,8 @@ pub(crate) fn split_blocks(layout: &Layout) -> Vec<Key> {
 /// is dense in its places (as the split blocks of any board are), by marking them in a bitmap
 /// (`marks`, reused) read back in order, instead of a comparison sort.
 fn sort_distinct(b: &mut [Key], marks: &mut Vec<u64>, top: u64, below: u32, level: u32) -> usize {
-    let places = 1usize << below.min(63);
-    if below > 20 || places / 64 > 4 * b.len() + 64 {
+    let dense = below <= 20 && (1usize << below) / 64 <= 4 * b.len() + 64;
+    if !dense {
         b.sort_unstable();
         let mut n = 0;
         for i in 0..b.len() {
@@ -259,7 +258,7 @@ fn sort_distinct(b: &mut [Key], marks: &mut Vec<u64>, top: u64, below: u32, leve
     // more instructions than with the comparison sort (1e6 board: 958 M against 955 M; by
     // hand 941 M).
     marks.clear();
-    marks.resize(places.div_ceil(64), 0);
+    marks.resize((1usize << below).div_ceil(64), 0);
     for k in b.iter() {
         let p = k.index_in_level() - top;
         marks[(p >> 6) as usize] |= 1 << (p & 63);
