@@ -17,9 +17,10 @@
 //!
 //! Point location is even-odd over all rings at once: the components of a valid layout are
 //! disjoint and nested as outer ring, hole, outer ring…, so a point is inside some feature iff
-//! an odd number of feature rings hold it (and inside M iff an odd number of M's rings do). A
-//! sweep over y answers all queries: O((q + e) log e + Σ a) for q queries, e edges and a the
-//! edges crossing each distinct query line. The boundary's points are located only against
+//! an odd number of feature rings hold it (and inside M iff an odd number of M's rings do). The
+//! edges are put in a grid of cells, and each query counts the crossings of its ray to the
+//! nearer side of their box in the cells between: the queries of the boundary of M lie near
+//! that box's sides (the board's edge), where few edges are. The boundary's points are located only against
 //! the polygons whose bounding box may hold one (a coarse grid of them tells), which leaves
 //! out most copper: a polygon's rings hold a point an odd number of times iff it does.
 
@@ -35,10 +36,10 @@ enum Where {
 }
 
 impl Where {
-    /// A point on the boundary (`on`), else inside iff an odd number of the boundary's
-    /// crossings of its line lie to its right (`right` of them).
-    fn of(on: bool, right: usize) -> Where {
-        match (on, right % 2) {
+    /// A point on the boundary (`on`), else inside iff its ray crosses the boundary an odd
+    /// number of times.
+    fn of(on: bool, crossings: usize) -> Where {
+        match (on, crossings % 2) {
             (true, _) => Where::OnBoundary,
             (false, 1) => Where::Inside,
             _ => Where::Outside,
@@ -46,83 +47,178 @@ impl Where {
     }
 }
 
+/// An edge of a ring, scaled by 4, with `y0 <= y1`: horizontal where `y0 == y1` (then
+/// `x0 < x1`), else `x0` the x at `y0` and `x1` the x at `y1`.
+#[derive(Clone, Copy, Debug, Default)]
+struct Seg {
+    y0: i64,
+    y1: i64,
+    x0: i64,
+    x1: i64,
+}
+
+impl Seg {
+    fn new(a: Point, b: Point) -> Seg {
+        let (a, b) = ([4 * a[0], 4 * a[1]], [4 * b[0], 4 * b[1]]);
+        let (lo, hi) = if (a[1], a[0]) < (b[1], b[0]) {
+            (a, b)
+        } else {
+            (b, a)
+        };
+        Seg {
+            y0: lo[1],
+            y1: hi[1],
+            x0: lo[0],
+            x1: hi[0],
+        }
+    }
+
+    /// Its x on the line at height `y` (a non-horizontal edge; 45° or vertical).
+    fn x_at(&self, y: i64) -> i64 {
+        self.x0 + (y - self.y0) * (self.x1 - self.x0).signum()
+    }
+}
+
+/// The rings' edges in a grid of cells over their bounding box, each edge in every cell it
+/// passes through: a point's ray to the nearer side of the box (left or right) meets only
+/// the edges of the cells between, where a sweep over all of them met every edge its line
+/// crosses (a board's ground pour puts thousands on one line).
+struct EdgeGrid {
+    /// The box of the edges `[x0, y0, x1, y1]` (scaled by 4), and a cell's width and height.
+    bbox: [i64; 4],
+    cell: [i64; 2],
+    cols: usize,
+    rows: usize,
+    /// Cell `rows × row + col` holds `segs[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    segs: Vec<Seg>,
+}
+
+impl EdgeGrid {
+    /// The grid of the rings of `polygons`, `side` cells a side (at most; by default about
+    /// two edges a cell).
+    fn new<'a>(polygons: impl Iterator<Item = &'a Polygon>, side: Option<usize>) -> EdgeGrid {
+        let rings: Vec<&[Point]> = polygons.flat_map(|p| &p.rings).map(|r| &r[..]).collect();
+        let mut edges = Vec::with_capacity(rings.iter().map(|r| r.len()).sum());
+        for r in rings {
+            let next = r.iter().skip(1).chain(r.first());
+            edges.extend(r.iter().zip(next).map(|(&a, &b)| Seg::new(a, b)));
+        }
+        if edges.is_empty() {
+            return EdgeGrid {
+                bbox: EMPTY, // holds no point
+                cell: [1, 1],
+                cols: 1,
+                rows: 1,
+                start: vec![0, 0],
+                segs: Vec::new(),
+            };
+        }
+        let bbox = edges.iter().fold(EMPTY, |b, e| {
+            union(b, [e.x0.min(e.x1), e.y0, e.x0.max(e.x1), e.y1])
+        });
+        // About two edges a cell.
+        let side = side
+            .unwrap_or_else(|| ((edges.len() / 2) as f64).sqrt() as usize)
+            .clamp(1, 256) as i64;
+        let extent = |lo: i64, hi: i64| (hi - lo + 1).max(1);
+        let ceil = |a: i64, b: i64| (a + b - 1) / b; // both positive
+        let cell = [
+            ceil(extent(bbox[0], bbox[2]), side),
+            ceil(extent(bbox[1], bbox[3]), side),
+        ];
+        let mut g = EdgeGrid {
+            bbox,
+            cell,
+            cols: ceil(extent(bbox[0], bbox[2]), cell[0]) as usize,
+            rows: ceil(extent(bbox[1], bbox[3]), cell[1]) as usize,
+            start: Vec::new(),
+            segs: Vec::new(),
+        };
+        // Counted, then placed (a CSR table).
+        let mut count = vec![0u32; g.cols * g.rows + 1];
+        for e in &edges {
+            g.cells_of(e, |c| count[c + 1] += 1);
+        }
+        for c in 1..count.len() {
+            count[c] += count[c - 1];
+        }
+        let mut segs = vec![Seg::default(); count[g.cols * g.rows] as usize];
+        let mut at = count.clone();
+        for e in &edges {
+            g.cells_of(e, |c| {
+                segs[at[c] as usize] = *e;
+                at[c] += 1;
+            });
+        }
+        (g.start, g.segs) = (count, segs);
+        g
+    }
+
+    /// The column (row) holding x (y) of the box, scaled.
+    fn col(&self, x: i64) -> usize {
+        (((x - self.bbox[0]) / self.cell[0]).max(0) as usize).min(self.cols - 1)
+    }
+
+    fn row(&self, y: i64) -> usize {
+        (((y - self.bbox[1]) / self.cell[1]).max(0) as usize).min(self.rows - 1)
+    }
+
+    /// Calls `f` with every cell edge `e` passes through: for each row of its heights, the
+    /// columns of its x over the part of it in the row.
+    fn cells_of(&self, e: &Seg, mut f: impl FnMut(usize)) {
+        let (r0, r1) = (self.row(e.y0), self.row(e.y1));
+        for r in r0..=r1 {
+            let (c0, c1) = if e.y0 == e.y1 {
+                (self.col(e.x0), self.col(e.x1))
+            } else {
+                let lo = self.bbox[1] + r as i64 * self.cell[1];
+                let (ya, yb) = (e.y0.max(lo), e.y1.min(lo + self.cell[1] - 1));
+                let (xa, xb) = (e.x_at(ya), e.x_at(yb));
+                (self.col(xa.min(xb)), self.col(xa.max(xb)))
+            };
+            for c in c0..=c1 {
+                f(self.cols * r + c);
+            }
+        }
+    }
+
+    /// Where point `q` (scaled by 4) lies. Even-odd along the ray to the nearer side of the
+    /// box: a line meets each ring's boundary an even number of times (counting a
+    /// non-horizontal edge from `y0` up to, not including, `y1`), so the crossings left of a
+    /// point not on the boundary have the parity of those right of it.
+    fn locate(&self, q: Point) -> Where {
+        let [x, y] = q;
+        let b = self.bbox;
+        if x < b[0] || x > b[2] || y < b[1] || y > b[3] {
+            return Where::Outside;
+        }
+        let (r, c) = (self.row(y), self.col(x));
+        let left = x - b[0] <= b[2] - x;
+        let cols = if left { 0..=c } else { c..=self.cols - 1 };
+        let (mut on, mut crossings) = (false, 0usize);
+        for cc in cols {
+            let cell = self.cols * r + cc;
+            for e in &self.segs[self.start[cell] as usize..self.start[cell + 1] as usize] {
+                if e.y0 == e.y1 {
+                    on |= e.y0 == y && e.x0 <= x && x <= e.x1;
+                } else if e.y0 <= y && y <= e.y1 {
+                    let xe = e.x_at(y);
+                    on |= xe == x;
+                    let beyond = if left { xe < x } else { xe > x };
+                    // Each crossing counted once, in the cell holding it.
+                    crossings += (y < e.y1 && beyond && self.col(xe) == cc) as usize;
+                }
+            }
+        }
+        Where::of(on, crossings)
+    }
+}
+
 /// Classifies `queries` (coordinates scaled by 4) against the rings of `polygons` (unscaled).
 fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) -> Vec<Where> {
-    // Up to this many queries on one line are answered by a pass over the edges each.
-    const FEW: usize = 16;
-    // Non-horizontal edges as (y0, y1, x at y0, dx per dy) with y0 < y1; horizontal ones as
-    // (y, x0, x1) with x0 < x1. All scaled by 4.
-    let mut slanted: Vec<(i64, i64, i64, i64)> = Vec::new();
-    let mut flat: Vec<(i64, i64, i64)> = Vec::new();
-    for p in polygons {
-        for r in &p.rings {
-            for (a, b) in ring_edges(r) {
-                let (a, b) = ([4 * a[0], 4 * a[1]], [4 * b[0], 4 * b[1]]);
-                if a[1] == b[1] {
-                    flat.push((a[1], a[0].min(b[0]), a[0].max(b[0])));
-                } else {
-                    let (lo, hi) = if a[1] < b[1] { (a, b) } else { (b, a) };
-                    slanted.push((lo[1], hi[1], lo[0], (hi[0] - lo[0]).signum()));
-                }
-            }
-        }
-    }
-    slanted.sort_unstable();
-    flat.sort_unstable();
-    let mut order: Vec<usize> = (0..queries.len()).collect();
-    order.sort_unstable_by_key(|&i| (queries[i][1], queries[i][0]));
-
-    let mut out = vec![Where::Outside; queries.len()];
-    let mut active: Vec<(i64, i64, i64, i64)> = Vec::new();
-    let mut next = 0;
-    let mut crossings: Vec<i64> = Vec::new();
-    let mut touching: Vec<i64> = Vec::new();
-    let mut q = 0;
-    while q < order.len() {
-        let y = queries[order[q]][1];
-        let end = q + order[q..].partition_point(|&i| queries[i][1] == y);
-        while next < slanted.len() && slanted[next].0 <= y {
-            active.push(slanted[next]);
-            next += 1;
-        }
-        active.retain(|e| e.1 >= y);
-        let flats = flat.partition_point(|f| f.0 < y)..flat.partition_point(|f| f.0 <= y);
-        let on_flat = |x: i64| flat[flats.clone()].iter().any(|f| f.1 <= x && x <= f.2);
-        let x_at = |&(y0, _, x0, s): &(i64, i64, i64, i64)| x0 + (y - y0) * s;
-        if end - q <= FEW {
-            // A few queries on this line (the usual case: a domain edge crossing it): one pass
-            // over the active edges each, instead of sorting their crossings.
-            for &i in &order[q..end] {
-                let x = queries[i][0];
-                let (mut on, mut right) = (on_flat(x), 0usize);
-                for e in &active {
-                    let xe = x_at(e);
-                    on |= xe == x;
-                    right += (y < e.1 && xe > x) as usize;
-                }
-                out[i] = Where::of(on, right);
-            }
-        } else {
-            crossings.clear();
-            touching.clear();
-            for e in &active {
-                let xe = x_at(e);
-                touching.push(xe);
-                if y < e.1 {
-                    crossings.push(xe);
-                }
-            }
-            crossings.sort_unstable();
-            touching.sort_unstable();
-            for &i in &order[q..end] {
-                let x = queries[i][0];
-                let on = on_flat(x) || touching.binary_search(&x).is_ok();
-                out[i] = Where::of(on, crossings.len() - crossings.partition_point(|&c| c <= x));
-            }
-        }
-        q = end;
-    }
-    out
+    let grid = EdgeGrid::new(polygons, None);
+    queries.iter().map(|&q| grid.locate(q)).collect()
 }
 
 /// Shows a point of the 4× lattice in grid units.
@@ -412,20 +508,45 @@ mod tests {
         assert!(!QueryGrid::new(&queries, [0, 0, 9, 9]).any_in(EMPTY));
     }
 
-    /// Lines with many queries sort their crossings; lines with few scan the edges per query:
-    /// both give the same answers (every quarter point of a 24 × 10 window, many per line,
-    /// against each point asked alone).
+    /// Every grid (one cell, a few, one per unit or finer) and both rays (left and right,
+    /// whichever side is nearer) agree with a scan of all the edges along the ray to the
+    /// right: every quarter point of a window around the rings, their corners and edges
+    /// included.
     #[test]
-    fn many_and_few_queries_per_line_agree() {
+    fn grids_agree_with_a_scan_of_every_edge() {
         let ps = square_with_hole_and_diamond();
+        let segs: Vec<Seg> = ps
+            .iter()
+            .flat_map(|p| p.rings.iter())
+            .flat_map(|r| ring_edges(r))
+            .map(|(a, b)| Seg::new(a, b))
+            .collect();
+        let scan = |[x, y]: Point| {
+            let (mut on, mut right) = (false, 0);
+            for e in &segs {
+                if e.y0 == e.y1 {
+                    on |= e.y0 == y && e.x0 <= x && x <= e.x1;
+                } else if e.y0 <= y && y <= e.y1 {
+                    let xe = e.x_at(y);
+                    on |= xe == x;
+                    right += (y < e.y1 && xe > x) as usize;
+                }
+            }
+            Where::of(on, right)
+        };
         let qs: Vec<Point> = (-2..40)
             .flat_map(|y| (-4..80).map(move |x| [x, y]))
             .collect();
-        let together = locate(ps.iter(), &qs);
-        let alone: Vec<Where> = qs.iter().map(|&q| locate(ps.iter(), &[q])[0]).collect();
-        assert_eq!(together, alone);
+        let want: Vec<Where> = qs.iter().map(|&q| scan(q)).collect();
+        for side in [1, 2, 3, 7, 16, 100] {
+            let g = EdgeGrid::new(ps.iter(), Some(side));
+            let got: Vec<Where> = qs.iter().map(|&q| g.locate(q)).collect();
+            assert_eq!(got, want, "{side} cells a side");
+        }
+        assert_eq!(locate(ps.iter(), &qs), want);
+        assert!(locate([].iter(), &qs).iter().all(|&w| w == Where::Outside));
         for w in [Where::Inside, Where::Outside, Where::OnBoundary] {
-            assert!(together.contains(&w));
+            assert!(want.contains(&w));
         }
     }
 }

@@ -90,7 +90,7 @@ const PAR_MIN: usize = 1 << 15;
 
 /// Union of two sorted, duplicate-free slices: merged in parallel pieces cut at keys of the
 /// longer slice (equal keys of the other slice go to the same piece, so no duplicate survives).
-pub(super) fn union(a: &[Key], b: &[Key]) -> Vec<Key> {
+fn union(a: &[Key], b: &[Key]) -> Vec<Key> {
     let (a, b) = if a.len() >= b.len() { (a, b) } else { (b, a) };
     if a.len() + b.len() < PAR_MIN {
         let mut out = Vec::with_capacity(a.len() + b.len());

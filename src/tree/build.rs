@@ -11,7 +11,6 @@ use crate::error::Error;
 use crate::key::{fill_gap, fill_gap_with, Dilated, Key, MAX_LEVEL};
 use crate::layout::geom::{steps, Layout, Point};
 use crate::slices::{bucket_bits, gather, gather_buckets, split_slices, Emit};
-use crate::tree::balance::union;
 use crate::tree::{point_cell, LinearTree};
 
 /// The book's point quadtree: split while a square holds more than one point.
@@ -343,15 +342,32 @@ fn all_blocks(layout: &Layout) -> Vec<Key> {
     let mut domain = domain_blocks(layout);
     domain.par_sort_unstable();
     domain.dedup();
-    let blocks = union(&blocks, &domain);
-    // An ancestor sorts just before its descendants.
-    let mut keep: Vec<Key> = Vec::with_capacity(blocks.len());
-    for (i, &b) in blocks.iter().enumerate() {
-        if blocks.get(i + 1).is_none_or(|&next| !b.contains(next)) {
-            keep.push(b);
-        }
+    // A domain block holding another block goes. An ancestor sorts just before its
+    // descendants, so it holds the next domain block or the first split block after it, if
+    // any; no split block (side 2, the finest) holds a domain block but an equal one.
+    let mut at = 0;
+    let kept: Vec<(usize, Key)> = domain
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &b)| {
+            at += blocks[at..].partition_point(|&s| s < b);
+            let holds = |next: Option<&Key>| next.is_some_and(|&n| b.contains(n));
+            (!holds(domain.get(i + 1)) && !holds(blocks.get(at))).then_some((at, b))
+        })
+        .collect();
+    if kept.is_empty() {
+        return blocks;
     }
-    keep
+    // The few kept, merged in: the split blocks copied in runs between them.
+    let mut out = Vec::with_capacity(blocks.len() + kept.len());
+    let mut from = 0;
+    for (at, b) in kept {
+        out.extend_from_slice(&blocks[from..at]);
+        out.push(b);
+        from = at;
+    }
+    out.extend_from_slice(&blocks[from..]);
+    out
 }
 
 impl LinearTree {
