@@ -175,7 +175,10 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     starts.push(rings.len());
     let group_rings: Vec<&[(u32, bool, &[Point])]> =
         starts.windows(2).map(|w| &rings[w[0]..w[1]]).collect();
-    let bits = (2 * d).min(bucket_bits(total));
+    // Some thousands of records a bucket (sixteen times what `bucket_bits` aims at): a radix
+    // pass's 2^11 counters cost little beside them (callgrind: 1e6 board 938.9 -> 936.7 M,
+    // AIOC 334.7 -> 333.9 M; with 64 times as many, the wider keys take the comparison sort).
+    let bits = (2 * d).min(bucket_bits(total / 16));
     // A record's bucket: the top `bits` of its cell's place in Morton order.
     let below = 2 * d - bits;
     let bucket = |p: &u128| (unpacked(*p, d).0.index_in_level() >> below) as usize;
