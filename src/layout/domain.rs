@@ -84,9 +84,10 @@ impl Seg {
 /// the edges of the cells between, where a sweep over all of them met every edge its line
 /// crosses (a board's ground pour puts thousands on one line).
 struct EdgeGrid {
-    /// The box of the edges `[x0, y0, x1, y1]` (scaled by 4), and a cell's width and height.
+    /// The box of the edges `[x0, y0, x1, y1]` (scaled by 4), and a cell's width and height
+    /// as powers of two (shifts).
     bbox: [i64; 4],
-    cell: [i64; 2],
+    shift: [u32; 2],
     cols: usize,
     rows: usize,
     /// Cell `rows × row + col` holds `segs[start[c]..start[c + 1]]`.
@@ -107,7 +108,7 @@ impl EdgeGrid {
         if edges.is_empty() {
             return EdgeGrid {
                 bbox: EMPTY, // holds no point
-                cell: [1, 1],
+                shift: [0, 0],
                 cols: 1,
                 rows: 1,
                 start: vec![0, 0],
@@ -121,47 +122,46 @@ impl EdgeGrid {
         let side = side
             .unwrap_or_else(|| ((edges.len() / 2) as f64).sqrt() as usize)
             .clamp(1, 256) as i64;
-        let extent = |lo: i64, hi: i64| (hi - lo + 1).max(1);
-        let ceil = |a: i64, b: i64| (a + b - 1) / b; // both positive
-        let cell = [
-            ceil(extent(bbox[0], bbox[2]), side),
-            ceil(extent(bbox[1], bbox[3]), side),
-        ];
+        // The smallest power-of-two cell that `side` cells cover the extent with.
+        let shift = |lo: i64, hi: i64| (((hi - lo) / side) as u64 + 1).next_power_of_two().ilog2();
+        let shift = [shift(bbox[0], bbox[2]), shift(bbox[1], bbox[3])];
         let mut g = EdgeGrid {
             bbox,
-            cell,
-            cols: ceil(extent(bbox[0], bbox[2]), cell[0]) as usize,
-            rows: ceil(extent(bbox[1], bbox[3]), cell[1]) as usize,
+            shift,
+            cols: ((bbox[2] - bbox[0]) >> shift[0]) as usize + 1,
+            rows: ((bbox[3] - bbox[1]) >> shift[1]) as usize + 1,
             start: Vec::new(),
             segs: Vec::new(),
         };
-        // Counted, then placed (a CSR table).
-        let mut count = vec![0u32; g.cols * g.rows + 1];
-        for e in &edges {
-            g.cells_of(e, |c| count[c + 1] += 1);
+        // Each edge's cells, then the edges placed cell by cell (a counting sort: a CSR table).
+        let mut regs: Vec<(u32, u32)> = Vec::with_capacity(edges.len() + edges.len() / 4);
+        for (k, e) in edges.iter().enumerate() {
+            g.cells_of(e, |c| regs.push((c as u32, k as u32)));
         }
-        for c in 1..count.len() {
-            count[c] += count[c - 1];
+        let mut start = vec![0u32; g.cols * g.rows + 1];
+        for &(c, _) in &regs {
+            start[c as usize + 1] += 1;
         }
-        let mut segs = vec![Seg::default(); count[g.cols * g.rows] as usize];
-        let mut at = count.clone();
-        for e in &edges {
-            g.cells_of(e, |c| {
-                segs[at[c] as usize] = *e;
-                at[c] += 1;
-            });
+        for c in 1..start.len() {
+            start[c] += start[c - 1];
         }
-        (g.start, g.segs) = (count, segs);
+        let mut segs = vec![Seg::default(); regs.len()];
+        let mut at = start.clone();
+        for &(c, k) in &regs {
+            segs[at[c as usize] as usize] = edges[k as usize];
+            at[c as usize] += 1;
+        }
+        (g.start, g.segs) = (start, segs);
         g
     }
 
-    /// The column (row) holding x (y) of the box, scaled.
+    /// The column (row) holding x (y), scaled, in the box.
     fn col(&self, x: i64) -> usize {
-        (((x - self.bbox[0]) / self.cell[0]).max(0) as usize).min(self.cols - 1)
+        ((x - self.bbox[0]) >> self.shift[0]) as usize
     }
 
     fn row(&self, y: i64) -> usize {
-        (((y - self.bbox[1]) / self.cell[1]).max(0) as usize).min(self.rows - 1)
+        ((y - self.bbox[1]) >> self.shift[1]) as usize
     }
 
     /// Calls `f` with every cell edge `e` passes through: for each row of its heights, the
@@ -172,8 +172,8 @@ impl EdgeGrid {
             let (c0, c1) = if e.y0 == e.y1 {
                 (self.col(e.x0), self.col(e.x1))
             } else {
-                let lo = self.bbox[1] + r as i64 * self.cell[1];
-                let (ya, yb) = (e.y0.max(lo), e.y1.min(lo + self.cell[1] - 1));
+                let lo = self.bbox[1] + ((r as i64) << self.shift[1]);
+                let (ya, yb) = (e.y0.max(lo), e.y1.min(lo + (1 << self.shift[1]) - 1));
                 let (xa, xb) = (e.x_at(ya), e.x_at(yb));
                 (self.col(xa.min(xb)), self.col(xa.max(xb)))
             };
