@@ -19,10 +19,11 @@
 //! disjoint and nested as outer ring, hole, outer ring…, so a point is inside some feature iff
 //! an odd number of feature rings hold it (and inside M iff an odd number of M's rings do). The
 //! edges are put in a grid of cells, and each query counts the crossings of its ray to the
-//! nearer side of their box in the cells between: the queries of the boundary of M lie near
-//! that box's sides (the board's edge), where few edges are. The boundary's points are located only against
-//! the polygons whose bounding box may hold one (a coarse grid of them tells), which leaves
-//! out most copper: a polygon's rings hold a point an odd number of times iff it does.
+//! nearer side of their box, in the cells between only: the queries on the boundary of M lie
+//! near that box's sides (the board's edge), where few edges are. The boundary's points are
+//! located only against the polygons whose bounding box may hold one (a coarse grid of them
+//! tells), which leaves out most copper: a polygon's rings hold a point an odd number of times
+//! iff it does.
 
 use super::error::{InputError, InputErrorKind as K, Site};
 use crate::layout::geom::{ring_edges, signed_area2, steps, Layout, Point, Polygon};
@@ -81,8 +82,8 @@ impl Seg {
 
 /// The rings' edges in a grid of cells over their bounding box, each edge in every cell it
 /// passes through: a point's ray to the nearer side of the box (left or right) meets only
-/// the edges of the cells between, where a sweep over all of them met every edge its line
-/// crosses (a board's ground pour puts thousands on one line).
+/// the edges of the cells between, not every edge its line crosses (a board's ground pour
+/// puts thousands on one line).
 struct EdgeGrid {
     /// The box of the edges `[x0, y0, x1, y1]` (scaled by 4), and a cell's width and height
     /// as powers of two (shifts).
@@ -90,7 +91,7 @@ struct EdgeGrid {
     shift: [u32; 2],
     cols: usize,
     rows: usize,
-    /// Cell `rows × row + col` holds `segs[start[c]..start[c + 1]]`.
+    /// Cell `c = cols × row + col` holds `segs[start[c]..start[c + 1]]`.
     start: Vec<u32>,
     segs: Vec<Seg>,
 }
