@@ -196,7 +196,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
     let mut buckets = split_slices(&mut recs, &bucket_lens);
     buckets
         .par_iter_mut()
-        .for_each_init(Vec::new, |scratch, b| {
+        .for_each_init(SortScratch::default, |scratch, b| {
             sort_bucket(b, scratch, below + 3, |p| within_bucket(p, d, below))
         });
     // Merged into one cell each, bucket by bucket (a cell's records share its bucket): each
@@ -223,11 +223,22 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         });
 }
 
+/// Reused buffers of [`sort_bucket`]: the sort keys, their copy for the radix passes, and the
+/// records in their new order.
+#[derive(Default)]
+struct SortScratch {
+    keys: Vec<u64>,
+    tmp: Vec<u64>,
+    recs: Vec<u128>,
+}
+
 /// Sorts one bucket's packed records (see [`packed`]) by cell and field: a stable LSD radix
-/// sort by `rest` (`width` bits: the cell within the bucket and the field). Wide keys (very
-/// fine grids) and small buckets take a comparison sort in the records' integer order (total:
-/// by value where cell and field tie).
-fn sort_bucket(b: &mut [u128], scratch: &mut Vec<u128>, width: u32, rest: impl Fn(u128) -> u32) {
+/// sort by `rest` (`width` bits: the cell within the bucket and the field). Each record's
+/// `rest` is taken apart from its packed key once, beside its index, and the radix passes move
+/// those 8-byte keys; the records follow in one gather. Wide keys (very fine grids) and small
+/// buckets take a comparison sort in the records' integer order (total: by value where cell
+/// and field tie).
+fn sort_bucket(b: &mut [u128], scratch: &mut SortScratch, width: u32, rest: impl Fn(u128) -> u32) {
     const DIGIT: u32 = 11;
     if width > 2 * DIGIT || b.len() < 64 {
         b.sort_unstable();
@@ -235,30 +246,37 @@ fn sort_bucket(b: &mut [u128], scratch: &mut Vec<u128>, width: u32, rest: impl F
     }
     let passes = width.div_ceil(DIGIT);
     let w = width.div_ceil(passes);
-    scratch.clear();
-    scratch.resize(b.len(), 0);
+    let SortScratch { keys, tmp, recs } = scratch;
+    keys.clear();
+    keys.extend(
+        b.iter()
+            .enumerate()
+            .map(|(i, &p)| (rest(p) as u64) << 32 | i as u64),
+    );
+    tmp.clear();
+    tmp.resize(b.len(), 0);
     let mut count = vec![0usize; 1 << w];
-    let (mut src, mut dst): (&mut [u128], &mut [u128]) = (b, scratch);
+    let (mut src, mut dst): (&mut [u64], &mut [u64]) = (keys, tmp);
     for pass in 0..passes {
-        let digit = |p: u128| (rest(p) >> (pass * w) & ((1 << w) - 1)) as usize;
+        let digit = |k: u64| (k >> (32 + pass * w) & ((1 << w) - 1)) as usize;
         count.fill(0);
-        for &p in src.iter() {
-            count[digit(p)] += 1;
+        for &k in src.iter() {
+            count[digit(k)] += 1;
         }
         let mut at = 0;
         for c in count.iter_mut() {
             (*c, at) = (at, at + *c);
         }
-        for &p in src.iter() {
-            let c = &mut count[digit(p)];
-            dst[*c] = p;
+        for &k in src.iter() {
+            let c = &mut count[digit(k)];
+            dst[*c] = k;
             *c += 1;
         }
         std::mem::swap(&mut src, &mut dst);
     }
-    if passes % 2 == 1 {
-        dst.copy_from_slice(src);
-    }
+    recs.clear();
+    recs.extend(src.iter().map(|&k| b[k as u32 as usize]));
+    b.copy_from_slice(recs);
 }
 
 #[cfg(test)]
@@ -290,7 +308,7 @@ mod tests {
                 want.sort_by_key(|p| p >> 64);
             }
             let mut got = recs;
-            sort_bucket(&mut got, &mut Vec::new(), below + 3, |p| {
+            sort_bucket(&mut got, &mut SortScratch::default(), below + 3, |p| {
                 within_bucket(p, d, below)
             });
             assert_eq!(got, want, "d = {d}");
