@@ -307,6 +307,12 @@ impl Key {
         )
     }
 
+    /// Whether two integers of [`Key::tagged`] hold the same key (their tags aside).
+    #[inline]
+    pub(crate) const fn same_untagged(a: u64, b: u64) -> bool {
+        (a ^ b) & !LEVEL_MASK == 0
+    }
+
     /// How many finest-level cells the quadrant spans (4^(MAX_LEVEL - level)).
     #[inline]
     const fn subtree_span(self) -> u64 {

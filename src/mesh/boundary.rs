@@ -194,17 +194,16 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         },
     );
     let mut buckets = split_slices(&mut recs, &bucket_lens);
-    buckets
-        .par_iter_mut()
-        .for_each_init(SortScratch::default, |scratch, b| {
-            sort_bucket(b, scratch, below + 3, |p| within_bucket(p, d, below))
-        });
     // Merged into one cell each, bucket by bucket (a cell's records share its bucket): each
-    // bucket counts its cells (cheaply, by runs), then writes them into its slice of `cells`.
-    let same_cell = |x: &u128, y: &u128| unpacked(*x, d).0 == unpacked(*y, d).0;
+    // bucket counts its cells (by runs, while it is in cache from its sort), then writes
+    // them into its slice of `cells`.
+    let same_cell = |x: &u128, y: &u128| Key::same_untagged((x >> 64) as u64, (y >> 64) as u64);
     let lens: Vec<usize> = buckets
-        .par_iter()
-        .map(|b| b.chunk_by(same_cell).count())
+        .par_iter_mut()
+        .map_init(SortScratch::default, |scratch, b| {
+            sort_bucket(b, scratch, below + 3, |p| within_bucket(p, d, below));
+            b.chunk_by(same_cell).count()
+        })
         .collect();
     reset(cells, lens.iter().sum(), CellInfo::default());
     buckets
