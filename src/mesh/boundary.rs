@@ -246,6 +246,8 @@ fn sort_bucket(b: &mut [u128], scratch: &mut SortScratch, width: u32, rest: impl
     let passes = width.div_ceil(DIGIT);
     let w = width.div_ceil(passes);
     let SortScratch { keys, tmp, recs } = scratch;
+    // A key's low half is the record's index in the bucket.
+    debug_assert!(b.len() <= u32::MAX as usize);
     keys.clear();
     keys.extend(
         b.iter()
