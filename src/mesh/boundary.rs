@@ -177,7 +177,7 @@ pub(crate) fn boundary_cells_into(layout: &Layout, cells: &mut Vec<CellInfo>) {
         starts.windows(2).map(|w| &rings[w[0]..w[1]]).collect();
     // Some thousands of records a bucket (sixteen times what `bucket_bits` aims at): a radix
     // pass's 2^11 counters cost little beside them (callgrind: 1e6 board 938.9 -> 936.7 M,
-    // AIOC 334.7 -> 333.9 M; with 64 times as many, the wider keys take the comparison sort).
+    // AIOC 334.7 -> 333.9 M).
     let bits = (2 * d).min(bucket_bits(total / 16));
     // A record's bucket: the top `bits` of its cell's place in Morton order.
     let below = 2 * d - bits;
@@ -238,8 +238,9 @@ struct SortScratch {
 /// buckets take a comparison sort in the records' integer order (total: by value where cell
 /// and field tie).
 fn sort_bucket(b: &mut [u128], scratch: &mut SortScratch, width: u32, rest: impl Fn(u128) -> u32) {
+    // Up to three passes of 11 bits, as far as `rest`, a `u32`, reaches.
     const DIGIT: u32 = 11;
-    if width > 2 * DIGIT || b.len() < 64 {
+    if width > 32 || b.len() < 64 {
         b.sort_unstable();
         return;
     }
@@ -288,10 +289,17 @@ mod tests {
     #[test]
     fn bucket_sort_is_stable_by_cell_and_field() {
         // Random records of unit cells at level d, with repeated (cell, field) pairs whose
-        // values differ: the radix sort (one pass or two) orders them as a stable sort by cell
-        // and field does; a small bucket takes the records' integer order.
+        // values differ: the radix sort (one pass, two or three) orders them as a stable sort
+        // by cell and field does; a small bucket takes the records' integer order.
         let mut next = crate::testing::xorshift(0x2545_f491_4f6c_dd1d_u64);
-        for (d, len) in [(4, 100), (7, 300), (9, 2000), (13, 5000), (9, 40)] {
+        for (d, len) in [
+            (4, 100),
+            (7, 300),
+            (9, 2000),
+            (13, 5000),
+            (16, 3000),
+            (9, 40),
+        ] {
             let below = 2 * d - (2 * d).min(10);
             // One bucket: the top bits fixed, the others random.
             let top = next() % (1 << (2 * d - below));
