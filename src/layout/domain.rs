@@ -103,8 +103,7 @@ impl EdgeGrid {
         let rings: Vec<&[Point]> = polygons.flat_map(|p| &p.rings).map(|r| &r[..]).collect();
         let mut edges = Vec::with_capacity(rings.iter().map(|r| r.len()).sum());
         for r in rings {
-            let next = r.iter().skip(1).chain(r.first());
-            edges.extend(r.iter().zip(next).map(|(&a, &b)| Seg::new(a, b)));
+            edges.extend(ring_edges(r).map(|(a, b)| Seg::new(a, b)));
         }
         if edges.is_empty() {
             return EdgeGrid {
