@@ -18,8 +18,8 @@ use crate::key::{Dir, Key, MAX_LEVEL};
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::{
-    emit_leaf, input_sides, offsets, Ctx, LeafDomain, LeafVertices, Mesh, Sink, BORDER, CHUNK,
-    FINER,
+    emit_leaf, input_sides, offsets, prefetch, Ctx, LeafDomain, LeafVertices, Mesh, Sink, BORDER,
+    CHUNK, FINER,
 };
 use crate::pages::release_front;
 use crate::slices::{for_overwrite, pairs, split_slices, triples};
@@ -488,6 +488,11 @@ impl Ctx<'_> {
             .zip(&self.flags[r.clone()])
             .zip(&sh.vbase[r]);
         for ((i, &label), ((((&key, &east), &north), &flags), &sw)) in run.zip(labs).zip(own) {
+            if let Some(t) = self.north_ahead(i) {
+                prefetch(&self.leaves, t);
+                prefetch(sh.vbase, t);
+                prefetch(&self.flags, t);
+            }
             let cell = self.copper().at(key, c);
             let before = out.nt;
             if plain(flags, cell) {

@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
-use crate::mesh::{seed_labels, Ctx, Records, CHUNK};
+use crate::mesh::{prefetch, seed_labels, Ctx, Records, CHUNK};
 use crate::slices::for_overwrite;
 
 /// A chunk's placeholders: per placeholder, the earlier leaf that pushes and the piece it pushes.
@@ -60,6 +60,11 @@ impl Ctx<'_> {
                 let links = self.east[r.clone()].iter().zip(&self.north[r.clone()]);
                 for (j, (&k, (&east, &north))) in self.leaves[r].iter().zip(links).enumerate() {
                     let i = first + j;
+                    if let Some(t) = self.north_ahead(i) {
+                        // For `side_balanced`, in the counts.
+                        prefetch(&self.leaves, t);
+                        prefetch(&self.east, t);
+                    }
                     let rec = recs.at(k, &mut cursor);
                     if COUNT {
                         self.count_leaf(i, rec, &mut vb[j], &mut t);

@@ -132,7 +132,36 @@ struct Ctx<'a> {
 
 const CHUNK: usize = 1 << 12;
 
+/// How many leaves ahead the labels walk and the fill fetch what they will read of a later
+/// leaf's north neighbour. That neighbour is far away in Morton order for a leaf at the top of
+/// its quadrant, so its key (and vertex base, flags, links) would be a cache miss when read;
+/// fetched this far ahead it is not (1e7 board, one thread: the fill 0.926 of its time without,
+/// the labels 0.911; shorter distances gained less, see `docs/BENCHMARKS.md`).
+const AHEAD: usize = 256;
+
+/// Asks the CPU to fetch the cache line of `s[i]` into its caches. Any `i` will do: the
+/// address of one out of range (such as [`NONE`]'s) is fetched or ignored, never read.
+#[inline(always)]
+#[allow(unsafe_code)]
+fn prefetch<T>(s: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // SAFETY: a prefetch is a hint: it reads nothing into the program and never faults,
+        // whatever the address, and `wrapping_add` makes no claim about the pointer.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(s.as_ptr().wrapping_add(i).cast::<i8>()) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (s, i);
+}
+
 impl Ctx<'_> {
+    /// The leaf north of leaf `i + AHEAD`, if both exist (see [`AHEAD`]).
+    #[inline]
+    fn north_ahead(&self, i: usize) -> Option<usize> {
+        self.north.get(i + AHEAD).map(|&t| t as usize)
+    }
+
     #[inline]
     fn steiner(&self, i: usize) -> bool {
         self.flags[i] & 15 != 0
