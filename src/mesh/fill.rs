@@ -488,10 +488,17 @@ impl Ctx<'_> {
             .zip(&self.flags[r.clone()])
             .zip(&sh.vbase[r]);
         for ((i, &label), ((((&key, &east), &north), &flags), &sw)) in run.zip(labs).zip(own) {
-            if let Some(t) = self.north_ahead(i) {
+            let (n, e) = self.ahead(i);
+            if let Some(t) = n {
                 prefetch(&self.leaves, t);
                 prefetch(sh.vbase, t);
                 prefetch(&self.flags, t);
+            }
+            if let Some(t) = e {
+                // And its north link, for the owner of the NE corner.
+                prefetch(&self.leaves, t);
+                prefetch(sh.vbase, t);
+                prefetch(&self.north, t);
             }
             let cell = self.copper().at(key, c);
             let before = out.nt;

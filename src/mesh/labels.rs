@@ -60,7 +60,7 @@ impl Ctx<'_> {
                 let links = self.east[r.clone()].iter().zip(&self.north[r.clone()]);
                 for (j, (&k, (&east, &north))) in self.leaves[r].iter().zip(links).enumerate() {
                     let i = first + j;
-                    if let Some(t) = self.north_ahead(i) {
+                    if let (Some(t), _) = self.ahead(i) {
                         // For `side_balanced`, in the counts.
                         prefetch(&self.leaves, t);
                         prefetch(&self.east, t);

@@ -133,10 +133,11 @@ struct Ctx<'a> {
 const CHUNK: usize = 1 << 12;
 
 /// How many leaves ahead the labels walk and the fill fetch what they will read of a later
-/// leaf's north neighbour. That neighbour is far away in Morton order for a leaf at the top of
-/// its quadrant, so its key (and vertex base, flags, links) would be a cache miss when read;
-/// fetched this far ahead it is not (1e7 board, one thread: the fill 0.926 of its time without,
-/// the labels 0.911; shorter distances gained less, see `docs/BENCHMARKS.md`).
+/// leaf's north (and, for the fill, east) neighbour. That neighbour is far away in Morton
+/// order for a leaf at the top (east side) of its quadrant, so its key, vertex base, flags and
+/// links would be cache misses when read; fetched this far ahead they are not (1e7 board, one
+/// thread: the fill 0.79 of its time without, the labels 0.98; shorter distances gained less,
+/// see `docs/BENCHMARKS.md`).
 const AHEAD: usize = 256;
 
 /// Asks the CPU to fetch the cache line of `s[i]` into its caches. Any `i` will do: the
@@ -156,10 +157,11 @@ fn prefetch<T>(s: &[T], i: usize) {
 }
 
 impl Ctx<'_> {
-    /// The leaf north of leaf `i + AHEAD`, if both exist (see [`AHEAD`]).
+    /// The leaves north and east of leaf `i + AHEAD`, where they exist (see [`AHEAD`]).
     #[inline]
-    fn north_ahead(&self, i: usize) -> Option<usize> {
-        self.north.get(i + AHEAD).map(|&t| t as usize)
+    fn ahead(&self, i: usize) -> (Option<usize>, Option<usize>) {
+        let at = |links: &[u32]| links.get(i + AHEAD).map(|&t| t as usize);
+        (at(&self.north), at(&self.east))
     }
 
     #[inline]
