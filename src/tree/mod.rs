@@ -75,7 +75,7 @@ pub(crate) fn gallop(leaves: &[Key], hint: usize, cell: Key) -> usize {
 /// few dozen, searched by a binary search of fixed length, whose loop has no branch to
 /// mispredict but its end (1e7 board, one thread: the links pass 0.95 of its time with a
 /// gallop past the first eight; windows of 16, 64 and 128 gained less).
-#[inline]
+#[inline(always)]
 pub(crate) fn gallop_forward(leaves: &[Key], from: usize, cell: Key) -> usize {
     const NEAR: usize = 8;
     const MID: usize = 32;
