@@ -135,9 +135,9 @@ const CHUNK: usize = 1 << 12;
 /// How many leaves ahead the labels walk and the fill fetch what they will read of a later
 /// leaf's north (and, for the fill, east) neighbour. That neighbour is far away in Morton
 /// order for a leaf at the top (east side) of its quadrant, so its key, vertex base, flags and
-/// links would be cache misses when read; fetched this far ahead they are not (1e7 board, one
-/// thread: the fill 0.79 of its time without, the labels 0.98; shorter distances gained less,
-/// see `docs/BENCHMARKS.md`).
+/// links would be cache misses when read; fetched this far ahead they mostly are not (1e7
+/// board, one thread: the fill took 0.80 of its time without the prefetches, the labels walk
+/// 0.96; shorter distances gained less, see `docs/BENCHMARKS.md`).
 const AHEAD: usize = 256;
 
 /// Asks the CPU to fetch the cache line of `s[i]` into its caches. Any `i` will do: the
