@@ -55,6 +55,19 @@ pub(crate) fn for_overwrite<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
     }
 }
 
+/// `v` as `n` copies of `zero` (a value of all-zero bytes, as for [`for_overwrite`]), for a
+/// pass that writes few of them: if `v`'s allocation is too small, a fresh one of the
+/// allocator's zeroed pages, each faulted in only where the pass touches it (so not advised
+/// onto huge pages, which would fault in 2 MiB for every touch); else the allocation it has,
+/// cleared as [`reset`] does.
+pub(crate) fn zeroed<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, zero: T) {
+    if v.capacity() < n {
+        *v = vec![zero; n];
+    } else {
+        reset(v, n, zero);
+    }
+}
+
 /// What `each` hands out for every item, item after item, into `out` (in the allocation it
 /// has where that is large enough): each item counts its elements, then writes them into its
 /// own slice (both in parallel, so the order does not depend on the threads). `blank` only

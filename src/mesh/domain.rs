@@ -27,7 +27,7 @@ use crate::mesh::boundary::{CellInfo, E, N, S, W};
 use crate::mesh::fill::OWNED;
 use crate::mesh::links::{links, Links};
 use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
-use crate::slices::{for_overwrite, reset, split_slices};
+use crate::slices::{for_overwrite, zeroed};
 use crate::tree::{lower_bound_from, Balance, LinearTree};
 
 /// The entries of `sorted` (leaf indices, ascending) that lie in `r`.
@@ -35,6 +35,14 @@ fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
     let lo = sorted.partition_point(|&i| (i as usize) < r.start);
     let hi = sorted.partition_point(|&i| (i as usize) < r.end);
     &sorted[lo..hi]
+}
+
+/// Leaf `i`'s byte of [`Ctx::domain_sides`]: its pieces' sides inside the domain and its
+/// [`CUT`] and [`SLASH`] bits, stored with the sides flipped, so that a leaf wholly inside
+/// (sides 15, no cut) is stored as 0.
+#[inline]
+fn pieces_at(dsides: &[u8], i: usize) -> u8 {
+    dsides[i] ^ 15
 }
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
@@ -120,9 +128,14 @@ impl DomainTree {
 
 impl Ctx<'_> {
     /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`]:
-    /// those of the leaf of the domain's tree holding it (`pieces`, per leaf of `dtree`).
-    /// Returns the runs of leaves (index ranges) not wholly inside; an error if a leaf holds
-    /// more than one of the domain tree's (the tree does not refine the layout's).
+    /// those of the leaf of the domain's tree holding it (`pieces`, per leaf of `dtree`),
+    /// stored as [`pieces_at`] reads them, 0 for a leaf wholly inside. Returns the runs of
+    /// leaves (index ranges) not wholly inside; an error if a leaf holds more than one of the
+    /// domain tree's (the tree does not refine the layout's).
+    ///
+    /// Only those runs are written: the leaves wholly inside keep the zeros of a fresh
+    /// allocation, whose pages are faulted in only where written or read, near the domain's
+    /// boundary (TinyFPGA: 16 of 66 pages), instead of all of them.
     pub(super) fn domain_sides(
         &self,
         dtree: &DomainTree,
@@ -153,19 +166,15 @@ impl Ctx<'_> {
             ));
         }
         starts.push(leaves.len());
-        let runs: Vec<Range<usize>> = starts.windows(2).map(|w| w[0]..w[1]).collect();
-        for_overwrite(out, leaves.len(), 0);
-        let lens: Vec<usize> = runs.iter().map(|r| r.len()).collect();
-        split_slices(out, &lens)
-            .into_par_iter()
-            .zip(pieces)
-            .for_each(|(part, &p)| part.fill(p));
-        Ok(runs
-            .into_iter()
-            .zip(pieces)
-            .filter(|(_, &p)| p & 15 != 15)
-            .map(|(r, _)| r)
-            .collect())
+        zeroed(out, leaves.len(), 0);
+        let mut outside = Vec::new();
+        for (w, &p) in starts.windows(2).zip(pieces) {
+            if p & 15 != 15 {
+                out[w[0]..w[1]].fill(p ^ 15);
+                outside.push(w[0]..w[1]);
+            }
+        }
+        Ok(outside)
     }
 
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
@@ -192,7 +201,7 @@ impl Ctx<'_> {
         // Every leaf as if wholly inside with its neighbours, in one write (its mask is not
         // read: such a leaf keeps all it owns, see `Ctx::vmask_of`) ...
         let n = self.flags.len();
-        reset(out, n, 0);
+        zeroed(out, n, 0);
         for_overwrite(used, n, 0);
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
         // later leaves (those holding a cell north or east of its SW cell); marks beyond the
@@ -232,7 +241,7 @@ impl Ctx<'_> {
                     } else if dom.sides != 0 {
                         self.mark_used(i, dom.sides, |o, bit| {
                             // A leaf wholly inside marks all its vertices itself.
-                            if o as usize != i && dsides[o as usize] & 15 == 15 {
+                            if o as usize != i && pieces_at(dsides, o as usize) & 15 == 15 {
                                 return;
                             }
                             match (o as usize).checked_sub(first) {
@@ -298,11 +307,11 @@ impl Ctx<'_> {
     /// its E and N sides; and whether those leaves are wholly inside.
     #[inline]
     fn leaf_domain_at(&self, i: usize, dsides: &[u8]) -> (LeafDomain, bool) {
-        let d = dsides[i];
+        let d = pieces_at(dsides, i);
         let f = self.flags[i];
         let mut full = true;
         let mut has = |j: u32, side: usize| {
-            let dj = dsides[j as usize];
+            let dj = pieces_at(dsides, j as usize);
             full &= dj & 15 == 15;
             dj >> side & 1
         };
