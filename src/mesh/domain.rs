@@ -198,8 +198,9 @@ impl Ctx<'_> {
         totals: &mut [[u32; 4]],
     ) -> Vec<u32> {
         let slow = self.near_domain_boundary(outside);
-        // Every leaf as if wholly inside with its neighbours, in one write (its mask is not
-        // read: such a leaf keeps all it owns, see `Ctx::vmask_of`) ...
+        // Every leaf as if wholly inside with its neighbours: 0, which a fresh allocation's
+        // pages are without being touched (its mask is not read: such a leaf keeps all it
+        // owns, see `Ctx::vmask_of`) ...
         let n = self.flags.len();
         zeroed(out, n, 0);
         for_overwrite(used, n, 0);
