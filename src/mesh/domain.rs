@@ -145,26 +145,30 @@ impl Ctx<'_> {
         const PART: usize = 256;
         let (leaves, dleaves) = (&self.leaves[..], &dtree.ctx.leaves[..]);
         // Where each of the domain tree's leaves starts among the leaves: the first leaf not
-        // below it. A leaf holding it (an ancestor) would be just before.
-        let mut starts: Vec<usize> = dleaves
+        // below it. A leaf holding it (an ancestor) would be just before, checked in the same
+        // walk.
+        let parts: Vec<(Vec<usize>, bool)> = dleaves
             .par_chunks(PART)
-            .flat_map_iter(|part| {
+            .map(|part| {
                 let mut at = leaves.partition_point(|&k| k < part[0]);
-                part.iter().map(move |&d| {
-                    at = lower_bound_from(leaves, at, d);
-                    at
-                })
+                let mut coarser = false;
+                let starts = part
+                    .iter()
+                    .map(|&d| {
+                        at = lower_bound_from(leaves, at, d);
+                        coarser |= at > 0 && leaves[at - 1].is_ancestor_of(d);
+                        at
+                    })
+                    .collect();
+                (starts, coarser)
             })
             .collect();
-        let coarser = starts
-            .par_iter()
-            .zip(dleaves)
-            .any(|(&s, &d)| s > 0 && leaves[s - 1].is_ancestor_of(d));
-        if coarser {
+        if parts.iter().any(|p| p.1) {
             return Err(Error::InvalidTree(
                 "the tree is not a refinement of the layout's".into(),
             ));
         }
+        let mut starts: Vec<usize> = parts.into_iter().flat_map(|p| p.0).collect();
         starts.push(leaves.len());
         zeroed(out, leaves.len(), 0);
         let mut outside = Vec::new();
