@@ -488,17 +488,14 @@ impl Ctx<'_> {
             .zip(&self.flags[r.clone()])
             .zip(&sh.vbase[r]);
         for ((i, &label), ((((&key, &east), &north), &flags), &sw)) in run.zip(labs).zip(own) {
-            let (n, e) = self.ahead(i);
-            if let Some(t) = n {
-                prefetch(&self.leaves, t);
-                prefetch(sh.vbase, t);
-                prefetch(&self.flags, t);
-            }
-            if let Some(t) = e {
-                // And its north link, for the owner of the NE corner.
-                prefetch(&self.leaves, t);
-                prefetch(sh.vbase, t);
-                prefetch(&self.north, t);
+            if let Some((n, e)) = self.ahead(i) {
+                prefetch(&self.leaves, n);
+                prefetch(sh.vbase, n);
+                prefetch(&self.flags, n);
+                // And the east one's north link, for the owner of the NE corner.
+                prefetch(&self.leaves, e);
+                prefetch(sh.vbase, e);
+                prefetch(&self.north, e);
             }
             let cell = self.copper().at(key, c);
             let before = out.nt;

@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
-use crate::mesh::{prefetch, seed_labels, Ctx, Records, CHUNK};
+use crate::mesh::{prefetch, seed_labels, Ctx, Records, AHEAD, CHUNK};
 use crate::slices::for_overwrite;
 
 /// A chunk's placeholders: per placeholder, the earlier leaf that pushes and the piece it pushes.
@@ -60,7 +60,8 @@ impl Ctx<'_> {
                 let links = self.east[r.clone()].iter().zip(&self.north[r.clone()]);
                 for (j, (&k, (&east, &north))) in self.leaves[r].iter().zip(links).enumerate() {
                     let i = first + j;
-                    if let (Some(t), _) = self.ahead(i) {
+                    if let Some(&t) = self.north.get(i + AHEAD) {
+                        let t = t as usize;
                         // For `side_balanced`, in the counts.
                         prefetch(&self.leaves, t);
                         prefetch(&self.east, t);

@@ -157,11 +157,12 @@ fn prefetch<T>(s: &[T], i: usize) {
 }
 
 impl Ctx<'_> {
-    /// The leaves north and east of leaf `i + AHEAD`, where they exist (see [`AHEAD`]).
+    /// The leaves north and east of leaf `i + AHEAD`, if it exists (see [`AHEAD`]).
     #[inline]
-    fn ahead(&self, i: usize) -> (Option<usize>, Option<usize>) {
-        let at = |links: &[u32]| links.get(i + AHEAD).map(|&t| t as usize);
-        (at(&self.north), at(&self.east))
+    fn ahead(&self, i: usize) -> Option<(usize, usize)> {
+        let j = i + AHEAD;
+        (j < self.north.len() && j < self.east.len())
+            .then(|| (self.north[j] as usize, self.east[j] as usize))
     }
 
     #[inline]
