@@ -38,11 +38,17 @@ fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
 }
 
 /// Leaf `i`'s byte of [`Ctx::domain_sides`]: its pieces' sides inside the domain and its
-/// [`CUT`] and [`SLASH`] bits, stored with the sides flipped, so that a leaf wholly inside
-/// (sides 15, no cut) is stored as 0.
+/// [`CUT`] and [`SLASH`] bits (stored as [`flip_sides`] makes them).
 #[inline]
 fn pieces_at(dsides: &[u8], i: usize) -> u8 {
-    dsides[i] ^ 15
+    flip_sides(dsides[i])
+}
+
+/// A pieces byte with its sides flipped, both ways: stored so, a leaf wholly inside (sides
+/// 15, no cut) is 0.
+#[inline]
+fn flip_sides(b: u8) -> u8 {
+    b ^ 15
 }
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
@@ -174,7 +180,7 @@ impl Ctx<'_> {
         let mut outside = Vec::new();
         for (w, &p) in starts.windows(2).zip(pieces) {
             if p & 15 != 15 {
-                out[w[0]..w[1]].fill(p ^ 15);
+                out[w[0]..w[1]].fill(flip_sides(p));
                 outside.push(w[0]..w[1]);
             }
         }
