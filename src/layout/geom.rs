@@ -180,16 +180,6 @@ impl Layout {
         })
     }
 
-    /// The domain alone: no features, so that its quadtree refines only along the domain's
-    /// boundary (every tree of this layout refines that one).
-    pub(crate) fn domain_only(&self) -> Option<Layout> {
-        self.domain.as_ref().map(|d| Layout {
-            size_log2: self.size_log2,
-            features: Vec::new(),
-            domain: Some(d.clone()),
-        })
-    }
-
     /// Every ring with its feature index and whether the feature's interior lies left of its
     /// edges (an outer ring counter-clockwise, or a hole clockwise).
     pub(crate) fn rings(&self) -> impl Iterator<Item = (u32, bool, &[Point])> + '_ {

@@ -1,34 +1,25 @@
-//! The mesh domain in the mesh pass (SPEC, "The mesh domain"): which pieces of each leaf lie
-//! inside it, what each leaf keeps, and which vertices are kept.
+//! The mesh domain in the mesh pass (SPEC, "The mesh domain"): what each leaf keeps, and
+//! which vertices are kept, from which pieces of each leaf lie inside it (`inside.rs`).
 //!
-//! The domain's boundary is recorded cell by cell like the features' (`boundary.rs`), and its
-//! labels (1 inside, 0 outside) run along Morton order like theirs (`labels.rs`), over the
-//! leaves of the domain's own quadtree ([`DomainTree`]), which every leaf of the layout's lies
-//! in. Its boundary refines only where it crosses the open interior of a square, so an
-//! axis-parallel stretch of it may run along the side of a coarse leaf: its records are matched
-//! to the leaf holding their cell, not only to an equal one. Leaves outside the domain are
-//! dropped at the count: they write no triangle and no edge. A vertex is kept if it lies in the closed domain, that
-//! is if a piece of a leaf touching it is inside: each such leaf marks the vertices it touches
-//! in their owners' masks before they are numbered, so they are numbered once, without gaps, in
-//! the order they would have without a domain. The labels walk counts the triangles and edges
-//! as if there were no domain; this walk corrects the counts where the domain changes them.
-//! Only leaves near the domain's boundary or outside it are walked (`near_domain_boundary`):
-//! the rest are wholly inside with their neighbours, and keep everything.
+//! Leaves outside the domain are dropped at the count: they write no triangle and no edge. A
+//! vertex is kept if it lies in the closed domain, that is if a piece of a leaf touching it is
+//! inside: each such leaf marks the vertices it touches in their owners' masks before they are
+//! numbered, so they are numbered once, without gaps, in the order they would have without a
+//! domain. The labels walk counts the triangles and edges as if there were no domain; this
+//! walk corrects the counts where the domain changes them. Only leaves near the domain's
+//! boundary or outside it are walked (`near_domain_boundary`): the rest are wholly inside with
+//! their neighbours, and keep everything.
 
-use std::borrow::Cow;
 use std::ops::Range;
 
 use rayon::prelude::*;
 
-use crate::error::Error;
 use crate::key::Dir;
-use crate::layout::geom::Layout;
-use crate::mesh::boundary::{CellInfo, E, N, S, W};
+use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::fill::OWNED;
-use crate::mesh::links::{links, Links};
-use crate::mesh::{Ctx, LeafDomain, Records, BORDER, CHUNK, FINER};
+use crate::mesh::inside::{pieces_at, wholly_inside, CUT, SLASH};
+use crate::mesh::{Ctx, LeafDomain, BORDER, CHUNK, FINER};
 use crate::slices::{for_overwrite, zeroed};
-use crate::tree::{lower_bound_from, Balance, LinearTree};
 
 /// The entries of `sorted` (leaf indices, ascending) that lie in `r`.
 fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
@@ -37,156 +28,10 @@ fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
     &sorted[lo..hi]
 }
 
-/// Leaf `i`'s byte of [`Ctx::domain_sides`]: its pieces' sides inside the domain and its
-/// [`CUT`] and [`SLASH`] bits (stored as [`flip_sides`] makes them).
-#[inline]
-fn pieces_at(dsides: &[u8], i: usize) -> u8 {
-    flip_sides(dsides[i])
-}
-
-/// A pieces byte with its sides flipped, both ways: stored so, a leaf wholly inside (sides
-/// 15, no cut) is 0.
-#[inline]
-fn flip_sides(b: u8) -> u8 {
-    b ^ 15
-}
-
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
 
-/// Bit of the bytes of [`Ctx::domain_sides`]: the domain's boundary cuts the leaf (a unit cell) ...
-const CUT: u8 = 16;
-/// ... along its SW–NE diagonal.
-const SLASH: u8 = 32;
-
-/// The domain's own quadtree (its boundary alone, edge-balanced), with its boundary records
-/// and its leaves labelled inside or outside: every tree of the layout refines it, so each of
-/// their leaves lies in one of its leaves, and inside where that does (or, for a unit cell the
-/// domain's boundary cuts, in the same pieces). It is small (its leaves follow the domain's
-/// boundary only), so labelling it costs little, where labelling the domain along the layout's
-/// own leaves was a second lane of their labels walk.
-pub(super) struct DomainTree {
-    ctx: Ctx<'static>,
-}
-
-impl DomainTree {
-    /// The tree of `only` (a layout of the domain alone), labelled from `cells`, the domain's
-    /// boundary records as a feature's; with, per leaf, the bits of [`Ctx::domain_sides`].
-    pub(super) fn new(only: &Layout, cells: Vec<CellInfo>) -> Result<(Self, Vec<u8>), Error> {
-        let tree = LinearTree::from_layout(only).balance(Balance::Edge);
-        let mut found = Links::default();
-        links(tree.leaves(), &mut found)?;
-        let Links { east, north, flags } = found;
-        let ctx = Ctx {
-            leaves: Cow::Owned(tree.into_leaves()),
-            cells,
-            east,
-            north,
-            flags,
-            dleaf: Vec::new(),
-            vused: Vec::new(),
-            dacted: Vec::new(),
-        };
-        // Its boundary runs along the sides of coarse leaves too (it refines only where it
-        // crosses a square's open interior): a record belongs to the leaf holding its cell.
-        let recs = Records {
-            cells: &ctx.cells,
-            containing: true,
-        };
-        let mut labels = Vec::new();
-        ctx.labels::<false>(recs, &mut labels, &mut Vec::new());
-        let mut c = 0;
-        let pieces = ctx
-            .leaves
-            .iter()
-            .zip(&labels)
-            .map(|(&k, label)| {
-                let cut = recs
-                    .at(k, &mut c)
-                    .filter(|r| r.key == k)
-                    .and_then(|r| r.cut());
-                match cut {
-                    Some((slash, _, upper_inside)) => {
-                        let (lower, upper) = (!upper_inside as u8, upper_inside as u8);
-                        // A slash cell's lower piece touches S and E, a backslash cell's
-                        // S and W.
-                        let (e, w) = if slash {
-                            (lower, upper)
-                        } else {
-                            (upper, lower)
-                        };
-                        let bits = lower << S | e << E | upper << N | w << W;
-                        bits | CUT | if slash { SLASH } else { 0 }
-                    }
-                    None if *label != 0 => 15,
-                    None => 0,
-                }
-            })
-            .collect();
-        Ok((DomainTree { ctx }, pieces))
-    }
-
-    /// The domain's boundary records, for reuse.
-    pub(super) fn into_cells(self) -> Vec<CellInfo> {
-        self.ctx.cells
-    }
-}
-
 impl Ctx<'_> {
-    /// Per leaf: bits (S, E, N, W) of the pieces inside the domain, plus [`CUT`] and [`SLASH`]:
-    /// those of the leaf of the domain's tree holding it (`pieces`, per leaf of `dtree`),
-    /// stored as [`pieces_at`] reads them, 0 for a leaf wholly inside. Returns the runs of
-    /// leaves (index ranges) not wholly inside; an error if a leaf holds more than one of the
-    /// domain tree's (the tree does not refine the layout's).
-    ///
-    /// Only those runs are written: the leaves wholly inside keep the zeros of a fresh
-    /// allocation, whose pages are faulted in only where written or read, near the domain's
-    /// boundary (TinyFPGA: 16 of 66 pages), instead of all of them.
-    pub(super) fn domain_sides(
-        &self,
-        dtree: &DomainTree,
-        pieces: &[u8],
-        out: &mut Vec<u8>,
-    ) -> Result<Vec<Range<usize>>, Error> {
-        const PART: usize = 256;
-        let (leaves, dleaves) = (&self.leaves[..], &dtree.ctx.leaves[..]);
-        // Where each of the domain tree's leaves starts among the leaves: the first leaf not
-        // below it. A leaf holding it (an ancestor) would be just before, checked in the same
-        // walk.
-        let parts: Vec<(Vec<usize>, bool)> = dleaves
-            .par_chunks(PART)
-            .map(|part| {
-                let mut at = leaves.partition_point(|&k| k < part[0]);
-                let mut coarser = false;
-                let starts = part
-                    .iter()
-                    .map(|&d| {
-                        at = lower_bound_from(leaves, at, d);
-                        coarser |= at > 0 && leaves[at - 1].is_ancestor_of(d);
-                        at
-                    })
-                    .collect();
-                (starts, coarser)
-            })
-            .collect();
-        if parts.iter().any(|p| p.1) {
-            return Err(Error::InvalidTree(
-                "the tree is not a refinement of the layout's".into(),
-            ));
-        }
-        let mut starts: Vec<usize> = parts.into_iter().flat_map(|p| p.0).collect();
-        starts.push(leaves.len());
-        zeroed(out, leaves.len(), 0);
-        let mut outside = Vec::new();
-        for (w, &p) in starts.windows(2).zip(pieces) {
-            if p & 15 != 15 {
-                out[w[0]..w[1]].fill(flip_sides(p));
-                outside.push(w[0]..w[1]);
-            }
-        }
-        Ok(outside)
-    }
-
     /// What the domain does at each leaf, packed as [`LeafDomain::pack`] does, from the
     /// pieces' sides of every leaf and of the leaves across its E and N sides; in `used`, per
     /// leaf, which of the vertices it owns lie in the domain (bits of `fill::own`); and the
@@ -207,7 +52,7 @@ impl Ctx<'_> {
         used: &mut Vec<u8>,
         totals: &mut [[u32; 4]],
     ) -> Vec<u32> {
-        let slow = self.near_domain_boundary(outside);
+        let slow = self.near_domain_boundary(dsides, outside);
         // Every leaf as if wholly inside with its neighbours: 0, which a fresh allocation's
         // pages are without being touched (its mask is not read: such a leaf keeps all it
         // owns, see `Ctx::vmask_of`) ...
@@ -252,7 +97,7 @@ impl Ctx<'_> {
                     } else if dom.sides != 0 {
                         self.mark_used(i, dom.sides, |o, bit| {
                             // A leaf wholly inside marks all its vertices itself.
-                            if o as usize != i && pieces_at(dsides, o as usize) & 15 == 15 {
+                            if o as usize != i && wholly_inside(dsides, o as usize) {
                                 return;
                             }
                             match (o as usize).checked_sub(first) {
@@ -284,9 +129,11 @@ impl Ctx<'_> {
     /// "wholly inside, and so are the leaves across its E and N sides": those not wholly
     /// inside (the runs `outside`), and the leaves across their W and S sides (whose E or N
     /// side they touch).
-    fn near_domain_boundary(&self, outside: &[Range<usize>]) -> Vec<u32> {
+    fn near_domain_boundary(&self, dsides: &[u8], outside: &[Range<usize>]) -> Vec<u32> {
         let n = self.leaves.len();
-        let found: Vec<usize> = outside
+        // The leaves wholly inside across the W and S sides of those not (the others are in
+        // the runs already).
+        let mut across: Vec<u32> = outside
             .par_iter()
             .flat_map_iter(|r| r.clone())
             .flat_map_iter(|j| {
@@ -303,15 +150,27 @@ impl Ctx<'_> {
                 };
                 let [w0, w1] = across(Dir::W, &self.north);
                 let [s0, s1] = across(Dir::S, &self.east);
-                [Some(j), w0, w1, s0, s1].into_iter().flatten()
+                [w0, w1, s0, s1]
+                    .into_iter()
+                    .flatten()
+                    .filter(|&m| wholly_inside(dsides, m))
+                    .map(|m| m as u32)
             })
             .collect();
-        // Sorted and without repeats, through a bit per leaf.
-        let mut marked = bitvec::bitvec![0; n];
-        for j in found {
-            marked.set(j, true);
+        across.sort_unstable();
+        across.dedup();
+        // Merged with the runs, which they do not meet.
+        let mut slow =
+            Vec::with_capacity(across.len() + outside.iter().map(|r| r.len()).sum::<usize>());
+        let mut rest = &across[..];
+        for r in outside {
+            let before = rest.partition_point(|&m| (m as usize) < r.start);
+            slow.extend_from_slice(&rest[..before]);
+            rest = &rest[before..];
+            slow.extend(r.clone().map(|j| j as u32));
         }
-        marked.iter_ones().map(|j| j as u32).collect()
+        slow.extend_from_slice(rest);
+        slow
     }
 
     /// What the domain does at leaf `i`, from the pieces' sides of it and of the leaves across

@@ -20,34 +20,20 @@ impl Ctx<'_> {
     /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
     /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
     ///
-    /// `recs` are the features' records (or, for the domain's own tree, the domain's, whose
-    /// labels are then 1 inside and 0 outside).
-    ///
-    /// With `COUNT`, the walk also does the count pass ([`Ctx::count_leaf`], as if there were
-    /// no domain) into `vbase` and returns the chunks' totals (else `vbase` is untouched, and
-    /// none returned).
-    pub(super) fn labels<const COUNT: bool>(
-        &self,
-        recs: Records<'_>,
-        lab: &mut Vec<u32>,
-        vbase: &mut Vec<u32>,
-    ) -> Vec<[u32; 4]> {
+    /// The walk also does the count pass ([`Ctx::count_leaf`], as if there were no domain)
+    /// into `vbase`, and returns the chunks' totals.
+    pub(super) fn labels(&self, lab: &mut Vec<u32>, vbase: &mut Vec<u32>) -> Vec<[u32; 4]> {
         const PLACEHOLDER: u32 = 1 << 31;
         // Not pushed yet (no label, feature + 1 or placeholder, takes this value).
         const UNSET: u32 = u32::MAX;
         let n = self.leaves.len();
-        // The walk writes every label, and with COUNT every vertex base, before reading it.
+        let recs = self.copper();
+        // The walk writes every label and every vertex base before reading it.
         for_overwrite(lab, n, 0);
-        // Per chunk, its slice of the vertex bases (empty slices when not counting).
-        let vbs: Vec<&mut [u32]> = if COUNT {
-            for_overwrite(vbase, n, 0);
-            vbase.chunks_mut(CHUNK).collect()
-        } else {
-            (0..n.div_ceil(CHUNK)).map(|_| Default::default()).collect()
-        };
+        for_overwrite(vbase, n, 0);
         let (tables, totals): (Vec<Pushers>, Vec<[u32; 4]>) = lab
             .par_chunks_mut(CHUNK)
-            .zip(vbs)
+            .zip(vbase.par_chunks_mut(CHUNK))
             .enumerate()
             .map(|(ci, (labs, vb))| {
                 let first = ci * CHUNK;
@@ -67,9 +53,7 @@ impl Ctx<'_> {
                         prefetch(&self.east, t);
                     }
                     let rec = recs.at(k, &mut cursor);
-                    if COUNT {
-                        self.count_leaf(i, rec, &mut vb[j], &mut t);
-                    }
+                    self.count_leaf(i, rec, &mut vb[j], &mut t);
                     // The pieces touching the E and the N side.
                     let [le, ln] = match rec.and_then(seed_labels) {
                         Some(seed) => seed,
@@ -122,11 +106,7 @@ impl Ctx<'_> {
                     }
                 }
             });
-        if COUNT {
-            totals
-        } else {
-            Vec::new()
-        }
+        totals
     }
 
     /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E

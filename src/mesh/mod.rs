@@ -9,9 +9,9 @@
 //! The pass is a few parallel sweeps over the Morton-ordered leaves, one file each:
 //! `boundary.rs` (the boundary records, sorted by cell), `links.rs` (east and north neighbours,
 //! finer sides), `labels.rs` (regions along Morton order, and the counts in the same walk),
-//! `domain.rs` (what the mesh domain keeps and where it changes the counts), `fill.rs` (counts,
-//! prefix sums, and
-//! every leaf writing its slices through the per-leaf emitter of `emit.rs`).
+//! `inside.rs` (which pieces of each leaf lie inside the mesh domain), `domain.rs` (what the
+//! domain keeps and where it changes the counts), `fill.rs` (counts, prefix sums, and every
+//! leaf writing its slices through the per-leaf emitter of `emit.rs`).
 //! [`Mesh::from_tree_timed`] times each.
 //!
 //! The output does not depend on the number of threads: every slot is fixed by the prefix sums.
@@ -20,14 +20,15 @@ pub(crate) mod boundary;
 mod domain;
 mod emit;
 mod fill;
+mod inside;
 mod labels;
 mod links;
 pub(crate) mod locate;
 mod validate;
 
-use domain::DomainTree;
 use emit::input_sides;
 pub(crate) use emit::{emit_leaf, seed_labels, LeafDomain, LeafVertices, Sink, BORDER, FINER};
+use inside::domain_sides;
 use links::{links, Links};
 
 pub use validate::MeshStats;
@@ -78,9 +79,6 @@ const NONE: u32 = u32::MAX;
 #[derive(Clone, Copy)]
 struct Records<'a> {
     cells: &'a [CellInfo],
-    /// A record belongs to the leaf holding its unit cell, not only to a leaf equal to it (the
-    /// domain's boundary runs along the sides of coarse leaves).
-    containing: bool,
 }
 
 impl<'a> Records<'a> {
@@ -97,7 +95,7 @@ impl<'a> Records<'a> {
         let r = self.cells.get(*c)?;
         // Past a record once it is found, so that for the next leaf the loop above does not
         // iterate (its exit would be a branch mispredicted about once per record).
-        let hit = r.key == leaf || self.containing && leaf.contains(r.key);
+        let hit = r.key == leaf;
         *c += hit as usize;
         hit.then_some(r)
     }
@@ -204,10 +202,7 @@ impl Ctx<'_> {
 
     /// The features' boundary records.
     fn copper(&self) -> Records<'_> {
-        Records {
-            cells: &self.cells,
-            containing: false,
-        }
+        Records { cells: &self.cells }
     }
 }
 
@@ -350,9 +345,8 @@ impl Ctx<'_> {
             clock = now;
         };
 
-        let mut dcells = std::mem::take(&mut scratch.dcells);
         if !std::mem::take(&mut scratch.ready) {
-            records_into(layout, &mut self.cells, &mut dcells);
+            boundary_cells_into(layout, &mut self.cells);
         }
         lap(&mut times.records);
 
@@ -369,15 +363,12 @@ impl Ctx<'_> {
         // Region labels along Morton order; the count pass runs in the same walk, as if there
         // were no domain.
         let mut vbase = std::mem::take(&mut scratch.vbase);
-        let mut totals = self.labels::<true>(self.copper(), &mut scratch.labels, &mut vbase);
+        let mut totals = self.labels(&mut scratch.labels, &mut vbase);
         lap(&mut times.labels);
-        if let Some(only) = layout.domain_only() {
-            // Which pieces of each leaf lie inside, from the domain's own quadtree, which this
-            // one refines; then the counts corrected where the domain changes them, and the
-            // vertices of the chunks near its boundary numbered again.
-            let (dtree, dpieces) = DomainTree::new(&only, dcells)?;
-            let outside = self.domain_sides(&dtree, &dpieces, &mut scratch.dsides)?;
-            dcells = dtree.into_cells();
+        if layout.domain().is_some() {
+            // Which pieces of each leaf lie inside; then the counts corrected where the domain
+            // changes them, and the vertices of the chunks near its boundary numbered again.
+            let outside = domain_sides(&self.leaves, layout, &mut scratch.dsides)?;
             let (mut dleaf, mut vused) = (
                 std::mem::take(&mut self.dleaf),
                 std::mem::take(&mut self.vused),
@@ -393,7 +384,6 @@ impl Ctx<'_> {
             lap(&mut times.domain);
             self.number_vertices(&mut vbase, &mut totals);
         }
-        scratch.dcells = dcells; // kept for the next call's domain
         let mut plan = self.plan_from(vbase, totals)?;
         lap(&mut times.counts);
         self.fill(layout, &mut plan, &mut scratch.labels, out);
@@ -434,11 +424,10 @@ fn tree_fits(layout: &Layout, tree: &LinearTree) -> Result<(), Error> {
 /// boards reuses their allocations instead of faulting in fresh memory for each.
 #[derive(Debug, Default)]
 pub(crate) struct MeshScratch {
-    /// Whether `cells` and `dcells` hold the next call's records already, made ahead by
+    /// Whether `cells` holds the next call's records already, made ahead by
     /// [`MeshScratch::prepare_records`].
     ready: bool,
     cells: Vec<CellInfo>,
-    dcells: Vec<CellInfo>,
     links: Links,
     labels: Vec<u32>,
     vbase: Vec<u32>,
@@ -448,26 +437,17 @@ pub(crate) struct MeshScratch {
 }
 
 impl MeshScratch {
-    /// Makes the boundary records of `layout` (a valid one) and of its domain, for the next
-    /// mesh pass, which then skips its first pass: a pipeline makes them beside the build and
-    /// the balance, which need nothing of them.
+    /// Makes the boundary records of `layout` (a valid one), for the next mesh pass, which
+    /// then skips its first pass: a pipeline makes them beside the build and the balance,
+    /// which need nothing of them.
     pub(crate) fn prepare_records(&mut self, layout: &Layout) {
-        records_into(layout, &mut self.cells, &mut self.dcells);
+        boundary_cells_into(layout, &mut self.cells);
         self.ready = true;
     }
 }
 
-/// The boundary records of `layout`'s features into `cells`, and of its domain (if any) into
-/// `dcells`.
-fn records_into(layout: &Layout, cells: &mut Vec<CellInfo>, dcells: &mut Vec<CellInfo>) {
-    boundary_cells_into(layout, cells);
-    if let Some(d) = layout.domain_layout() {
-        boundary_cells_into(&d, dcells);
-    }
-}
-
-/// The mesh pass's first pass, made ahead: the boundary records of a layout and of its domain
-/// (every unit cell their boundaries pass through, sorted by cell). They need no tree, so a
+/// The mesh pass's first pass, made ahead: the boundary records of a layout (every unit cell
+/// its features' boundaries pass through, sorted by cell). They need no tree, so a
 /// pipeline can make them beside the build and the balance, as the command line and
 /// [`crate::Mesher`] do; [`Mesh::from_records_timed`] then meshes the tree with them.
 ///
@@ -527,7 +507,7 @@ impl Mesh {
 /// Seconds each pass of [`Mesh::from_tree_timed`] took (serialized as an object of them).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct MeshTimes {
-    /// Boundary records of the features (and of the domain), sorted by cell (made ahead by
+    /// Boundary records of the features, sorted by cell (made ahead by
     /// [`MeshRecords`] where they were: then the time that took, not part of the pass's).
     pub records: f64,
     /// East and north links, finer and border flags.
@@ -535,8 +515,7 @@ pub struct MeshTimes {
     /// Region labels along Morton order, and the per-leaf
     /// counts too (they need nothing the labels walk does not have).
     pub labels: f64,
-    /// With a domain: its own quadtree, built and labelled; which pieces of each leaf and
-    /// which vertices are inside it; and the counts corrected where it changes them.
+    /// With a domain: which pieces of each leaf and which vertices are inside it; and the counts corrected where it changes them.
     pub domain: f64,
     /// The prefix sums of the counts (and with a domain the numbering of the kept vertices).
     pub counts: f64,
