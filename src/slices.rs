@@ -55,19 +55,6 @@ pub(crate) fn for_overwrite<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
     }
 }
 
-/// `v` as `n` copies of `zero` (a value of all-zero bytes, as for [`for_overwrite`]), for a
-/// pass that writes few of them: if `v`'s allocation is too small, a fresh one of the
-/// allocator's zeroed pages, each faulted in only where the pass touches it (so not advised
-/// onto huge pages, which would fault in 2 MiB for every touch); else the allocation it has,
-/// cleared as [`reset`] does.
-pub(crate) fn zeroed<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, zero: T) {
-    if v.capacity() < n {
-        *v = vec![zero; n];
-    } else {
-        reset(v, n, zero);
-    }
-}
-
 /// What `each` hands out for every item, item after item, into `out` (in the allocation it
 /// has where that is large enough): each item counts its elements, then writes them into its
 /// own slice (both in parallel, so the order does not depend on the threads). `blank` only
@@ -230,6 +217,27 @@ fn grouped<const N: usize>(v: &mut [u32]) -> &mut [[u32; N]] {
 mod tests {
     use super::*;
 
+    /// A sparse array reads as the plain one it stands for, across blocks and after a reset
+    /// to a shorter length that reuses its blocks.
+    #[test]
+    fn sparse_reads_as_written_and_resets_to_zero() {
+        let mut s = Sparse::<u16>::default();
+        for (n, writes) in [
+            (3 * SPARSE_BLOCK + 5, [(10, 20), (4090, 8200)]),
+            (SPARSE_BLOCK + 1, [(4095, 4097), (0, 1)]),
+        ] {
+            s.reset(n);
+            let mut want = vec![0u16; n];
+            for (k, (a, b)) in writes.into_iter().enumerate() {
+                s.fill(a..b, k as u16 + 1);
+                want[a..b].fill(k as u16 + 1);
+            }
+            *s.get_mut(n - 1) += 7;
+            want[n - 1] += 7;
+            assert_eq!((0..n).map(|i| s.get(i)).collect::<Vec<_>>(), want);
+        }
+    }
+
     /// Both gathers hand out every item's elements in the items' order (within a bucket, for
     /// `gather_buckets`), into a reused buffer, on any number of threads.
     #[test]
@@ -281,5 +289,94 @@ mod tests {
         assert_eq!(v[2], 20);
         assert!(triples(&mut []).is_empty());
         assert!(pairs(&mut v[..1]).is_empty());
+    }
+}
+
+/// Values per leaf in blocks of [`SPARSE_BLOCK`].
+pub(crate) const SPARSE_BLOCK: usize = 1 << 12;
+
+/// `n` values per leaf that are zero (`T::default()`) almost everywhere, as what a mesh domain
+/// does at each leaf (not zero only near its boundary): stored in blocks of [`SPARSE_BLOCK`],
+/// each allocated where one of its values is first written. A zeroed allocation of all of
+/// them would be written in full after all: by then the allocator recycles freed memory,
+/// which `calloc` clears.
+#[derive(Debug, Default)]
+pub(crate) struct Sparse<T> {
+    /// Empty where all its values are zero.
+    blocks: Vec<Vec<T>>,
+    len: usize,
+}
+
+impl<T: Copy + Default + Send> Sparse<T> {
+    /// All `n` values zero; the blocks' allocations are kept for the next writes.
+    pub(crate) fn reset(&mut self, n: usize) {
+        let count = n.div_ceil(SPARSE_BLOCK);
+        self.blocks.truncate(count);
+        self.blocks.iter_mut().for_each(Vec::clear);
+        self.blocks.resize_with(count, Vec::new);
+        self.len = n;
+    }
+
+    /// Value `i`.
+    #[inline]
+    pub(crate) fn get(&self, i: usize) -> T {
+        let block = &self.blocks[i / SPARSE_BLOCK];
+        block.get(i % SPARSE_BLOCK).copied().unwrap_or_default()
+    }
+
+    /// Block `b`'s values, for writing.
+    pub(crate) fn block_mut(&mut self, b: usize) -> &mut [T] {
+        let len = (self.len - b * SPARSE_BLOCK).min(SPARSE_BLOCK);
+        SparseBlock {
+            values: &mut self.blocks[b],
+            len,
+        }
+        .into_slice()
+    }
+
+    /// Value `i`, for writing.
+    pub(crate) fn get_mut(&mut self, i: usize) -> &mut T {
+        &mut self.block_mut(i / SPARSE_BLOCK)[i % SPARSE_BLOCK]
+    }
+
+    /// `value` for the values in `range`.
+    pub(crate) fn fill(&mut self, range: std::ops::Range<usize>, value: T) {
+        let mut at = range.start;
+        while at < range.end {
+            let (b, from) = (at / SPARSE_BLOCK, at % SPARSE_BLOCK);
+            let to = (range.end - b * SPARSE_BLOCK).min(SPARSE_BLOCK);
+            self.block_mut(b)[from..to].fill(value);
+            at = b * SPARSE_BLOCK + to;
+        }
+    }
+
+    /// The blocks in order, each written to in parallel.
+    pub(crate) fn par_blocks_mut(
+        &mut self,
+    ) -> impl IndexedParallelIterator<Item = SparseBlock<'_, T>> {
+        let len = self.len;
+        self.blocks
+            .par_iter_mut()
+            .enumerate()
+            .map(move |(b, values)| SparseBlock {
+                values,
+                len: (len - b * SPARSE_BLOCK).min(SPARSE_BLOCK),
+            })
+    }
+}
+
+/// One block of a [`Sparse`], allocated when its values are first asked for.
+pub(crate) struct SparseBlock<'a, T> {
+    values: &'a mut Vec<T>,
+    len: usize,
+}
+
+impl<'a, T: Copy + Default> SparseBlock<'a, T> {
+    /// The block's values.
+    pub(crate) fn into_slice(self) -> &'a mut [T] {
+        if self.values.is_empty() {
+            self.values.resize(self.len, T::default());
+        }
+        self.values
     }
 }

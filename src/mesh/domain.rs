@@ -19,7 +19,7 @@ use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::fill::OWNED;
 use crate::mesh::inside::{pieces_at, wholly_inside, CUT, SLASH};
 use crate::mesh::{Ctx, LeafDomain, BORDER, CHUNK, FINER};
-use crate::slices::{for_overwrite, zeroed};
+use crate::slices::Sparse;
 
 /// The entries of `sorted` (leaf indices, ascending) that lie in `r`.
 fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
@@ -46,38 +46,34 @@ impl Ctx<'_> {
     /// walked, so the pass costs what the domain's boundary and outside hold.
     pub(super) fn domain_leaves(
         &self,
-        dsides: &[u8],
+        dsides: &Sparse<u8>,
         outside: &[Range<usize>],
-        out: &mut Vec<u16>,
-        used: &mut Vec<u8>,
+        out: &mut Sparse<u16>,
+        used: &mut Sparse<u8>,
         totals: &mut [[u32; 4]],
     ) -> Vec<u32> {
         let slow = self.near_domain_boundary(dsides, outside);
-        // Every leaf as if wholly inside with its neighbours: 0, which a fresh allocation's
-        // pages are without being touched (its mask is not read: such a leaf keeps all it
-        // owns, see `Ctx::vmask_of`) ...
+        // Every leaf as if wholly inside with its neighbours: 0 (its mask is not read: such a
+        // leaf keeps all it owns, see `Ctx::vmask_of`) ...
         let n = self.flags.len();
-        zeroed(out, n, 0);
-        for_overwrite(used, n, 0);
+        out.reset(n);
+        used.reset(n);
         // ... then the others, chunk by chunk. A leaf's vertices are owned by itself or by
         // later leaves (those holding a cell north or east of its SW cell); marks beyond the
         // chunk wait for the end.
         let (later, acted): (Vec<Marks>, Vec<Vec<u32>>) = out
-            .par_chunks_mut(CHUNK)
-            .zip(used.par_chunks_mut(CHUNK))
+            .par_blocks_mut()
+            .zip(used.par_blocks_mut())
             .zip(totals.par_iter_mut())
             .enumerate()
             .map(|(ci, ((part, used), t))| {
                 let first = ci * CHUNK;
-                let slow = within(&slow, first..first + part.len());
+                let slow = within(&slow, first..(first + CHUNK).min(n));
                 let (mut later, mut acted) = (Vec::new(), Vec::new());
                 let Some(&start) = slow.first() else {
                     return (later, acted);
                 };
-                // Marked below, also by earlier leaves of the chunk.
-                for &i in slow {
-                    used[i as usize - first] = 0;
-                }
+                let (part, used) = (part.into_slice(), used.into_slice());
                 let mut c = self.cell_cursor(start as usize);
                 for &i in slow {
                     let (i, j) = (i as usize, i as usize - first);
@@ -115,7 +111,7 @@ impl Ctx<'_> {
             })
             .unzip();
         for (o, bit) in later.into_iter().flatten() {
-            used[o as usize] |= bit;
+            *used.get_mut(o as usize) |= bit;
         }
         acted.concat()
     }
@@ -129,7 +125,7 @@ impl Ctx<'_> {
     /// "wholly inside, and so are the leaves across its E and N sides": those not wholly
     /// inside (the runs `outside`), and the leaves across their W and S sides (whose E or N
     /// side they touch).
-    fn near_domain_boundary(&self, dsides: &[u8], outside: &[Range<usize>]) -> Vec<u32> {
+    fn near_domain_boundary(&self, dsides: &Sparse<u8>, outside: &[Range<usize>]) -> Vec<u32> {
         let n = self.leaves.len();
         // The leaves wholly inside across the W and S sides of those not (the others are in
         // the runs already).
@@ -176,7 +172,7 @@ impl Ctx<'_> {
     /// What the domain does at leaf `i`, from the pieces' sides of it and of the leaves across
     /// its E and N sides; and whether those leaves are wholly inside.
     #[inline]
-    fn leaf_domain_at(&self, i: usize, dsides: &[u8]) -> (LeafDomain, bool) {
+    fn leaf_domain_at(&self, i: usize, dsides: &Sparse<u8>) -> (LeafDomain, bool) {
         let d = pieces_at(dsides, i);
         let f = self.flags[i];
         let mut full = true;
@@ -247,7 +243,7 @@ impl Ctx<'_> {
     /// domain.
     #[inline]
     pub(super) fn leaf_domain(&self, i: usize) -> Option<LeafDomain> {
-        let d = self.dleaf[i];
+        let d = self.dleaf.get(i);
         (d != 0).then(|| LeafDomain::unpack(d, self.flags[i]))
     }
 }

@@ -141,8 +141,8 @@ impl Ctx<'_> {
     /// its mask is not stored.
     #[inline]
     fn vmask_of<const DOMAIN: bool>(&self, i: usize) -> u8 {
-        if DOMAIN && self.dleaf[i] != 0 {
-            self.vused[i]
+        if DOMAIN && self.dleaf.get(i) != 0 {
+            self.vused.get(i)
         } else {
             OWNED[self.flags[i] as usize]
         }
@@ -169,8 +169,8 @@ impl Ctx<'_> {
         if bit == own::SW {
             // Numbered first by its owner (where numbered at all): no table needed.
             0
-        } else if DOMAIN && self.dleaf[o] != 0 {
-            pop(self.vused[o] & (bit - 1))
+        } else if DOMAIN && self.dleaf.get(o) != 0 {
+            pop(self.vused.get(o) & (bit - 1))
         } else {
             RANK_ALL[self.flags[o] as usize][bit.trailing_zeros() as usize] as u32
         }

@@ -17,7 +17,7 @@ use crate::error::Error;
 use crate::key::Key;
 use crate::layout::geom::{Layout, Point};
 use crate::mesh::boundary::{E, N, S, W};
-use crate::slices::zeroed;
+use crate::slices::Sparse;
 use crate::tree::lower_bound_from;
 
 /// Bit of the pieces bytes: the domain's boundary cuts the leaf (a unit cell) ...
@@ -28,14 +28,14 @@ pub(super) const SLASH: u8 = 32;
 /// Leaf `i`'s pieces byte in `dsides` (see [`domain_sides`]): bits (S, E, N, W) of its
 /// pieces' sides inside the domain, with [`CUT`] and [`SLASH`].
 #[inline]
-pub(super) fn pieces_at(dsides: &[u8], i: usize) -> u8 {
-    flip_sides(dsides[i])
+pub(super) fn pieces_at(dsides: &Sparse<u8>, i: usize) -> u8 {
+    flip_sides(dsides.get(i))
 }
 
 /// Whether leaf `i` lies wholly inside the domain, by its byte in `dsides`.
 #[inline]
-pub(super) fn wholly_inside(dsides: &[u8], i: usize) -> bool {
-    dsides[i] == 0
+pub(super) fn wholly_inside(dsides: &Sparse<u8>, i: usize) -> bool {
+    dsides.get(i) == 0
 }
 
 /// A pieces byte with its sides flipped, both ways: stored so, a leaf wholly inside (sides
@@ -50,19 +50,19 @@ fn flip_sides(b: u8) -> u8 {
 /// ranges) not wholly inside; an error if a leaf is coarser than the domain's boundary allows
 /// (the tree does not refine the layout's).
 ///
-/// Only those runs are written: the leaves wholly inside keep the zeros of a fresh
-/// allocation, whose pages are faulted in only where written, near the domain's boundary.
+/// Only those runs are written: the leaves wholly inside stay the zeros of a [`Sparse`],
+/// allocated only near the domain's boundary.
 pub(super) fn domain_sides(
     leaves: &[Key],
     layout: &Layout,
-    out: &mut Vec<u8>,
+    out: &mut Sparse<u8>,
 ) -> Result<Vec<Range<usize>>, Error> {
     let d = layout.size_log2();
     let edges: Vec<Edge> = layout.domain_edges().map(Edge::new).collect();
     // The root's probe (1/4, 1/2) is inside if the row from (−3/4, 1/2), outside Q, crosses
     // the boundary an odd number of times.
     let inside = edges.iter().filter(|e| e.crosses_row(0, -1, 0)).count() % 2 == 1;
-    zeroed(out, leaves.len(), 0);
+    out.reset(leaves.len());
     let mut walk = Walk {
         leaves,
         at: 0,
@@ -81,7 +81,7 @@ struct Walk<'a> {
     leaves: &'a [Key],
     /// Every leaf before it lies before the squares still to visit.
     at: usize,
-    out: &'a mut [u8],
+    out: &'a mut Sparse<u8>,
     runs: Vec<Range<usize>>,
     /// A stack of edge lists: the current square's are `edges[from..]`.
     edges: Vec<Edge>,
@@ -164,7 +164,7 @@ impl Walk<'_> {
         while hi < leaves.len() && k.contains(leaves[hi]) {
             hi += 1;
         }
-        self.out[lo..hi].fill(flip_sides(pieces));
+        self.out.fill(lo..hi, flip_sides(pieces));
         match self.runs.last_mut() {
             Some(r) if r.end == lo => r.end = hi,
             _ => self.runs.push(lo..hi),

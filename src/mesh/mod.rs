@@ -40,6 +40,7 @@ use crate::error::Error;
 use crate::key::{Dir, Key};
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{boundary_cells_into, CellInfo, E, N};
+use crate::slices::{Sparse, SPARSE_BLOCK};
 use crate::tree::LinearTree;
 use crate::tree::{gallop, Balance};
 
@@ -120,15 +121,16 @@ struct Ctx<'a> {
     north: Vec<u32>,
     flags: Vec<u8>,
     /// With a domain: what it does at each leaf ([`LeafDomain::pack`]: 0 where nothing).
-    dleaf: Vec<u16>,
+    dleaf: Sparse<u16>,
     /// With a domain: the vertices each leaf owns that lie in it (see `fill::own`), where
     /// `dleaf` is not 0 (elsewhere the leaf keeps all it owns).
-    vused: Vec<u8>,
+    vused: Sparse<u8>,
     /// With a domain: the leaves where `dleaf` is not 0, in order.
     dacted: Vec<u32>,
 }
 
-const CHUNK: usize = 1 << 12;
+/// Leaves per chunk of the parallel passes: a block of the domain's [`Sparse`] values.
+const CHUNK: usize = SPARSE_BLOCK;
 
 /// How many leaves ahead the labels walk and the fill fetch what they will read of a later
 /// leaf's north (and, for the fill, east) neighbour. That neighbour is far away in Morton
@@ -431,9 +433,9 @@ pub(crate) struct MeshScratch {
     links: Links,
     labels: Vec<u32>,
     vbase: Vec<u32>,
-    dsides: Vec<u8>,
-    dleaf: Vec<u16>,
-    vused: Vec<u8>,
+    dsides: Sparse<u8>,
+    dleaf: Sparse<u16>,
+    vused: Sparse<u8>,
 }
 
 impl MeshScratch {
