@@ -69,10 +69,16 @@ pub(super) fn domain_sides(
         out,
         runs: Vec::new(),
         edges: Vec::with_capacity(2 * edges.len()),
+        coarser: false,
     };
     walk.edges
         .extend(edges.iter().filter(|e| e.meets(0, 0, 1 << d)));
-    walk.square(Key::ROOT, [0, 0, 1 << d], 0, inside)?;
+    walk.square(Key::ROOT, [0, 0, 1 << d], 0, inside);
+    if walk.coarser {
+        return Err(Error::InvalidTree(
+            "the tree is not a refinement of the layout's".into(),
+        ));
+    }
     Ok(walk.runs)
 }
 
@@ -85,18 +91,14 @@ struct Walk<'a> {
     runs: Vec<Range<usize>>,
     /// A stack of edge lists: the current square's are `edges[from..]`.
     edges: Vec<Edge>,
+    /// Whether a leaf holds a square the domain's boundary splits.
+    coarser: bool,
 }
 
 impl Walk<'_> {
     /// Visits the square `k`, with corner (x, y) and side s in layout units, whose edges are
     /// `self.edges[from..]` and whose probe is `inside` or not.
-    fn square(
-        &mut self,
-        k: Key,
-        [x, y, s]: [i64; 3],
-        from: usize,
-        inside: bool,
-    ) -> Result<(), Error> {
+    fn square(&mut self, k: Key, [x, y, s]: [i64; 3], from: usize, inside: bool) {
         let to = self.edges.len();
         let edges = &self.edges[from..to];
         let uniform = if inside { 15 } else { 0 };
@@ -141,25 +143,23 @@ impl Walk<'_> {
                     self.edges.push(e);
                 }
             }
-            self.square(k.child_unchecked(i as u32), [cx, cy, h], to, probe)?;
-            self.edges.truncate(to);
+            // Most children are wholly inside: nothing to do.
+            if !probe || self.edges.len() > to {
+                self.square(k.child_unchecked(i as u32), [cx, cy, h], to, probe);
+                self.edges.truncate(to);
+            }
         }
-        Ok(())
     }
 
     /// Square `k` is not split by the domain's boundary and has the pieces byte `pieces`:
     /// unless it is wholly inside, its leaves get it.
-    fn emit(&mut self, k: Key, pieces: u8) -> Result<(), Error> {
+    fn emit(&mut self, k: Key, pieces: u8) {
         if pieces == 15 {
-            return Ok(());
+            return;
         }
         let leaves = self.leaves;
         let lo = lower_bound_from(leaves, self.at, k);
-        if lo > 0 && leaves[lo - 1].is_ancestor_of(k) {
-            return Err(Error::InvalidTree(
-                "the tree is not a refinement of the layout's".into(),
-            ));
-        }
+        self.coarser |= lo > 0 && leaves[lo - 1].is_ancestor_of(k);
         let mut hi = lo;
         while hi < leaves.len() && k.contains(leaves[hi]) {
             hi += 1;
@@ -170,7 +170,6 @@ impl Walk<'_> {
             _ => self.runs.push(lo..hi),
         }
         self.at = hi;
-        Ok(())
     }
 }
 
