@@ -28,6 +28,24 @@ fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
     &sorted[lo..hi]
 }
 
+/// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than
+/// "wholly inside, and so are the leaves across its E and N sides": those not wholly
+/// inside (the runs `outside`), and those wholly inside across their W and S sides (whose
+/// E or N side they touch), `across` (sorted).
+fn near_domain_boundary(outside: &[Range<usize>], across: &[u32]) -> Vec<u32> {
+    let mut slow =
+        Vec::with_capacity(across.len() + outside.iter().map(|r| r.len()).sum::<usize>());
+    let mut rest = across;
+    for r in outside {
+        let before = rest.partition_point(|&m| (m as usize) < r.start);
+        slow.extend_from_slice(&rest[..before]);
+        rest = &rest[before..];
+        slow.extend(r.clone().map(|j| j as u32));
+    }
+    slow.extend_from_slice(rest);
+    slow
+}
+
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
 type Marks = Vec<(u32, u8)>;
 
@@ -48,11 +66,12 @@ impl Ctx<'_> {
         &self,
         dsides: &Sparse<u8>,
         outside: &[Range<usize>],
+        across: &[u32],
         out: &mut Sparse<u16>,
         used: &mut Sparse<u8>,
         totals: &mut [[u32; 4]],
     ) -> Vec<u32> {
-        let slow = self.near_domain_boundary(dsides, outside);
+        let slow = near_domain_boundary(outside, across);
         // Every leaf as if wholly inside with its neighbours: 0 (its mask is not read: such a
         // leaf keeps all it owns, see `Ctx::vmask_of`) ...
         let n = self.flags.len();
@@ -121,52 +140,22 @@ impl Ctx<'_> {
         within(&self.dacted, leaves)
     }
 
-    /// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than
-    /// "wholly inside, and so are the leaves across its E and N sides": those not wholly
-    /// inside (the runs `outside`), and the leaves across their W and S sides (whose E or N
-    /// side they touch).
-    fn near_domain_boundary(&self, dsides: &Sparse<u8>, outside: &[Range<usize>]) -> Vec<u32> {
-        let n = self.leaves.len();
-        // The leaves wholly inside across the W and S sides of those not (the others are in
-        // the runs already).
-        let mut across: Vec<u32> = outside
-            .par_iter()
-            .flat_map_iter(|r| r.clone())
-            .flat_map_iter(|j| {
-                let k = self.leaves[j];
-                // The leaf across the W (S) side at its lower (west) end; where it is finer,
-                // the side's other leaf is the one north (east) of it.
-                let across = |d: Dir, next: &[u32]| {
-                    let m = self.across_sw_cell(j, d);
-                    let other = m
-                        .filter(|&m| self.leaves[m].level() > k.level())
-                        .and_then(|m| next.get(m).map(|&o| o as usize))
-                        .filter(|&o| o < n);
-                    [m, other]
-                };
-                let [w0, w1] = across(Dir::W, &self.north);
-                let [s0, s1] = across(Dir::S, &self.east);
-                [w0, w1, s0, s1]
-                    .into_iter()
-                    .flatten()
-                    .filter(|&m| wholly_inside(dsides, m))
-                    .map(|m| m as u32)
-            })
-            .collect();
-        across.sort_unstable();
-        across.dedup();
-        // Merged with the runs, which they do not meet.
-        let mut slow =
-            Vec::with_capacity(across.len() + outside.iter().map(|r| r.len()).sum::<usize>());
-        let mut rest = &across[..];
-        for r in outside {
-            let before = rest.partition_point(|&m| (m as usize) < r.start);
-            slow.extend_from_slice(&rest[..before]);
-            rest = &rest[before..];
-            slow.extend(r.clone().map(|j| j as u32));
-        }
-        slow.extend_from_slice(rest);
-        slow
+    /// The leaves across the W and S sides of leaf `j`: at each side's lower (west) end, and
+    /// where that one is finer, the side's other leaf, north (east) of it.
+    #[inline]
+    pub(super) fn across_w_and_s(&self, j: usize) -> [Option<usize>; 4] {
+        let level = self.leaves[j].level();
+        let across = |d: Dir, next: &[u32]| {
+            let m = self.across_sw_cell(j, d);
+            let other = m
+                .filter(|&m| self.leaves[m].level() > level)
+                .and_then(|m| next.get(m).map(|&o| o as usize))
+                .filter(|&o| o < self.leaves.len());
+            [m, other]
+        };
+        let [w0, w1] = across(Dir::W, &self.north);
+        let [s0, s1] = across(Dir::S, &self.east);
+        [w0, w1, s0, s1]
     }
 
     /// What the domain does at leaf `i`, from the pieces' sides of it and of the leaves across

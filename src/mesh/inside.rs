@@ -17,6 +17,7 @@ use crate::error::Error;
 use crate::key::Key;
 use crate::layout::geom::{Layout, Point};
 use crate::mesh::boundary::{E, N, S, W};
+use crate::mesh::Ctx;
 use crate::slices::Sparse;
 use crate::tree::lower_bound_from;
 
@@ -45,18 +46,20 @@ fn flip_sides(b: u8) -> u8 {
     b ^ 15
 }
 
-/// Per leaf of `leaves` (a tree of `layout`, which has a domain), its pieces byte, stored as
+/// Per leaf of `ctx` (a tree of `layout`, which has a domain), its pieces byte, stored as
 /// [`pieces_at`] reads it: 0 for a leaf wholly inside. Returns the runs of leaves (index
-/// ranges) not wholly inside; an error if a leaf is coarser than the domain's boundary allows
-/// (the tree does not refine the layout's).
+/// ranges) not wholly inside, and the leaves wholly inside across their W and S sides
+/// (sorted; found as each run is written, its leaves in cache); an error if a leaf is coarser
+/// than the domain's boundary allows (the tree does not refine the layout's).
 ///
 /// Only those runs are written: the leaves wholly inside stay the zeros of a [`Sparse`],
 /// allocated only near the domain's boundary.
 pub(super) fn domain_sides(
-    leaves: &[Key],
+    ctx: &Ctx<'_>,
     layout: &Layout,
     out: &mut Sparse<u8>,
-) -> Result<Vec<Range<usize>>, Error> {
+) -> Result<(Vec<Range<usize>>, Vec<u32>), Error> {
+    let leaves = &ctx.leaves[..];
     let d = layout.size_log2();
     let edges: Vec<Edge> = layout.domain_edges().map(Edge::new).collect();
     // The root's probe (1/4, 1/2) is inside if the row from (−3/4, 1/2), outside Q, crosses
@@ -64,7 +67,9 @@ pub(super) fn domain_sides(
     let inside = edges.iter().filter(|e| e.crosses_row(0, -1, 0)).count() % 2 == 1;
     out.reset(leaves.len());
     let mut walk = Walk {
+        ctx,
         leaves,
+        across: Vec::new(),
         at: 0,
         out,
         runs: Vec::new(),
@@ -79,12 +84,18 @@ pub(super) fn domain_sides(
             "the tree is not a refinement of the layout's".into(),
         ));
     }
-    Ok(walk.runs)
+    let mut across = walk.across;
+    across.sort_unstable();
+    across.dedup();
+    Ok((walk.runs, across))
 }
 
 /// The descent's state: the leaves, the cursor among them, and the output.
 struct Walk<'a> {
+    ctx: &'a Ctx<'a>,
     leaves: &'a [Key],
+    /// The leaves wholly inside across the W and S sides of those written.
+    across: Vec<u32>,
     /// Every leaf before it lies before the squares still to visit.
     at: usize,
     out: &'a mut Sparse<u8>,
@@ -165,6 +176,15 @@ impl Walk<'_> {
             hi += 1;
         }
         self.out.fill(lo..hi, flip_sides(pieces));
+        // Those leaves precede the run's (in it, or in a square visited before): written
+        // already if not wholly inside.
+        for j in lo..hi {
+            for m in self.ctx.across_w_and_s(j).into_iter().flatten() {
+                if wholly_inside(self.out, m) {
+                    self.across.push(m as u32);
+                }
+            }
+        }
         match self.runs.last_mut() {
             Some(r) if r.end == lo => r.end = hi,
             _ => self.runs.push(lo..hi),

@@ -370,7 +370,7 @@ impl Ctx<'_> {
         if layout.domain().is_some() {
             // Which pieces of each leaf lie inside; then the counts corrected where the domain
             // changes them, and the vertices of the chunks near its boundary numbered again.
-            let outside = domain_sides(&self.leaves, layout, &mut scratch.dsides)?;
+            let (outside, across) = domain_sides(self, layout, &mut scratch.dsides)?;
             let (mut dleaf, mut vused) = (
                 std::mem::take(&mut self.dleaf),
                 std::mem::take(&mut self.vused),
@@ -378,6 +378,7 @@ impl Ctx<'_> {
             self.dacted = self.domain_leaves(
                 &scratch.dsides,
                 &outside,
+                &across,
                 &mut dleaf,
                 &mut vused,
                 &mut totals,
