@@ -59,16 +59,14 @@ pub(super) fn domain_sides(
     layout: &Layout,
     out: &mut Sparse<u8>,
 ) -> Result<(Vec<Range<usize>>, Vec<u32>), Error> {
-    let leaves = &ctx.leaves[..];
     let d = layout.size_log2();
     let edges: Vec<Edge> = layout.domain_edges().map(Edge::new).collect();
     // The root's probe (1/4, 1/2) is inside if the row from (−3/4, 1/2), outside Q, crosses
     // the boundary an odd number of times.
     let inside = edges.iter().filter(|e| e.crosses_row(0, -1, 0)).count() % 2 == 1;
-    out.reset(leaves.len());
+    out.reset(ctx.leaves.len());
     let mut walk = Walk {
         ctx,
-        leaves,
         across: Vec::new(),
         at: 0,
         out,
@@ -90,10 +88,9 @@ pub(super) fn domain_sides(
     Ok((walk.runs, across))
 }
 
-/// The descent's state: the leaves, the cursor among them, and the output.
+/// The descent's state: the leaves (with their links), the cursor among them, and the output.
 struct Walk<'a> {
     ctx: &'a Ctx<'a>,
-    leaves: &'a [Key],
     /// The leaves wholly inside across the W and S sides of those written.
     across: Vec<u32>,
     /// Every leaf before it lies before the squares still to visit.
@@ -102,7 +99,8 @@ struct Walk<'a> {
     runs: Vec<Range<usize>>,
     /// A stack of edge lists: the current square's are `edges[from..]`.
     edges: Vec<Edge>,
-    /// Whether a leaf holds a square the domain's boundary splits.
+    /// Whether a leaf is coarser than a square the domain's boundary leaves whole (the tree
+    /// does not refine its splits).
     coarser: bool,
 }
 
@@ -168,7 +166,7 @@ impl Walk<'_> {
         if pieces == 15 {
             return;
         }
-        let leaves = self.leaves;
+        let leaves = &self.ctx.leaves[..];
         let lo = lower_bound_from(leaves, self.at, k);
         self.coarser |= lo > 0 && leaves[lo - 1].is_ancestor_of(k);
         let mut hi = lo;

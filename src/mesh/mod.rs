@@ -518,7 +518,8 @@ pub struct MeshTimes {
     /// Region labels along Morton order, and the per-leaf
     /// counts too (they need nothing the labels walk does not have).
     pub labels: f64,
-    /// With a domain: which pieces of each leaf and which vertices are inside it; and the counts corrected where it changes them.
+    /// With a domain: which pieces of each leaf and which vertices are inside it; and the
+    /// counts corrected where it changes them.
     pub domain: f64,
     /// The prefix sums of the counts (and with a domain the numbering of the kept vertices).
     pub counts: f64,
