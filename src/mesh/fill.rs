@@ -135,6 +135,11 @@ fn plain(flags: u8, cell: Option<&CellInfo>) -> bool {
     cell.is_none_or(|c| c.diag == 0) && flags == 0
 }
 
+/// Where a chunk's vertex bases drop (see [`Ctx::number_vertices`]): runs `(end, less)`, each
+/// from the previous one's end (or the chunk's start) to `end` (exclusive, within the chunk),
+/// whose bases drop by `less`; empty where none does.
+pub(super) type Drops = Vec<(usize, u32)>;
+
 impl Ctx<'_> {
     /// The vertices leaf `i` owns and numbers: all of [`owned_all`], or with a mesh domain the
     /// ones inside it (see `domain.rs`). A leaf the domain leaves alone keeps all it owns, so
@@ -267,38 +272,41 @@ impl Ctx<'_> {
         t[3] += (tr > 0) as u32;
     }
 
-    /// With a domain, once every leaf's kept vertices are marked: each leaf's first vertex
-    /// within its chunk in `vbase`, and the chunk's vertex count in `totals[..][0]`. The labels
+    /// With a domain, once every leaf's kept vertices are marked: the chunks' vertex counts in
+    /// `totals[..][0]`, and per chunk where its vertex bases drop, and by how much
+    /// ([`Drops`], applied by [`Ctx::plan_from`] as it adds the chunks' offsets). The labels
     /// walk numbered every leaf as keeping all it owns; only the leaves the domain acts at may
     /// keep fewer, so the bases after each of them drop by what it does not keep.
-    pub(super) fn number_vertices(&self, vbase: &mut [u32], totals: &mut [[u32; 4]]) {
-        vbase
-            .par_chunks_mut(CHUNK)
-            .zip(totals.par_iter_mut())
+    pub(super) fn number_vertices(&self, totals: &mut [[u32; 4]]) -> Vec<Drops> {
+        let n = self.leaves.len();
+        totals
+            .par_iter_mut()
             .enumerate()
-            .for_each(|(ci, (vb, t))| {
+            .map(|(ci, t)| {
+                let mut drops = Vec::new();
                 if t[0] == u32::MAX {
-                    return;
+                    return drops;
                 }
                 let first = ci * CHUNK;
+                let len = CHUNK.min(n - first);
                 // Each acted leaf ends a run of bases that drop alike (itself included); the
                 // chunk's end ends the last. Wrapping: the counts are exact modulo 2^32, and
                 // the true ones fit.
-                let acted = self.acted_in(first..first + vb.len()).iter();
-                let (mut less, mut from) = (0u32, 0);
-                for stop in acted.map(|&i| Some(i as usize - first)).chain([None]) {
-                    let end = stop.map_or(vb.len(), |j| j + 1);
-                    vb[from..end]
-                        .iter_mut()
-                        .for_each(|v| *v = v.wrapping_sub(less));
-                    let Some(j) = stop else { break };
+                let mut less = 0u32;
+                for &i in self.acted_in(first..first + len) {
+                    let i = i as usize;
+                    drops.push((i + 1 - first, less));
                     less = less
-                        .wrapping_add(self.owned_count::<false>(first + j))
-                        .wrapping_sub(self.owned_count::<true>(first + j));
-                    from = end;
+                        .wrapping_add(self.owned_count::<false>(i))
+                        .wrapping_sub(self.owned_count::<true>(i));
+                }
+                if !drops.is_empty() {
+                    drops.push((len, less));
                 }
                 t[0] = t[0].wrapping_sub(less);
-            });
+                drops
+            })
+            .collect()
     }
 
     /// The plan from the per-leaf vertex bases within their chunks and the chunks' totals.
@@ -306,6 +314,7 @@ impl Ctx<'_> {
         &self,
         mut vbase: Vec<u32>,
         totals: Vec<[u32; 4]>,
+        drops: &[Drops],
     ) -> Result<Plan, Error> {
         if totals.iter().any(|t| t[0] == u32::MAX) {
             return Err(Error::InvalidTree(
@@ -325,7 +334,22 @@ impl Ctx<'_> {
         vbase
             .par_chunks_mut(CHUNK)
             .zip(voff.par_iter())
-            .for_each(|(vb, &o)| vb.iter_mut().for_each(|v| *v += o as u32));
+            .enumerate()
+            .for_each(
+                |(ci, (vb, &o))| match drops.get(ci).filter(|d| !d.is_empty()) {
+                    None => vb.iter_mut().for_each(|v| *v += o as u32),
+                    Some(d) => {
+                        let mut from = 0;
+                        for &(end, less) in d {
+                            let add = (o as u32).wrapping_sub(less);
+                            vb[from..end]
+                                .iter_mut()
+                                .for_each(|v| *v = v.wrapping_add(add));
+                            from = end;
+                        }
+                    }
+                },
+            );
         Ok(Plan {
             vbase,
             totals,

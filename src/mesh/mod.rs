@@ -367,6 +367,7 @@ impl Ctx<'_> {
         let mut vbase = std::mem::take(&mut scratch.vbase);
         let mut totals = self.labels(&mut scratch.labels, &mut vbase);
         lap(&mut times.labels);
+        let mut drops = Vec::new();
         if layout.domain().is_some() {
             // Which pieces of each leaf lie inside; then the counts corrected where the domain
             // changes them, and the vertices of the chunks near its boundary numbered again.
@@ -385,9 +386,9 @@ impl Ctx<'_> {
             );
             (self.dleaf, self.vused) = (dleaf, vused);
             lap(&mut times.domain);
-            self.number_vertices(&mut vbase, &mut totals);
+            drops = self.number_vertices(&mut totals);
         }
-        let mut plan = self.plan_from(vbase, totals)?;
+        let mut plan = self.plan_from(vbase, totals, &drops)?;
         lap(&mut times.counts);
         self.fill(layout, &mut plan, &mut scratch.labels, out);
         lap(&mut times.fill);
