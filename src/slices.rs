@@ -326,10 +326,9 @@ impl<T: Copy + Default + Send> Sparse<T> {
 
     /// Block `b`'s values, for writing.
     pub(crate) fn block_mut(&mut self, b: usize) -> &mut [T] {
-        let len = (self.len - b * SPARSE_BLOCK).min(SPARSE_BLOCK);
         SparseBlock {
+            len: block_len(self.len, b),
             values: &mut self.blocks[b],
-            len,
         }
         .into_slice()
     }
@@ -360,9 +359,14 @@ impl<T: Copy + Default + Send> Sparse<T> {
             .enumerate()
             .map(move |(b, values)| SparseBlock {
                 values,
-                len: (len - b * SPARSE_BLOCK).min(SPARSE_BLOCK),
+                len: block_len(len, b),
             })
     }
+}
+
+/// The length of block `b` of `len` values (the last may be short).
+fn block_len(len: usize, b: usize) -> usize {
+    (len - b * SPARSE_BLOCK).min(SPARSE_BLOCK)
 }
 
 /// One block of a [`Sparse`], allocated when its values are first asked for.
