@@ -213,85 +213,6 @@ fn grouped<const N: usize>(v: &mut [u32]) -> &mut [[u32; N]] {
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<[u32; N]>(), len) }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A sparse array reads as the plain one it stands for, across blocks and after a reset
-    /// to a shorter length that reuses its blocks.
-    #[test]
-    fn sparse_reads_as_written_and_resets_to_zero() {
-        let mut s = Sparse::<u16>::default();
-        for (n, writes) in [
-            (3 * SPARSE_BLOCK + 5, [(10, 20), (4090, 8200)]),
-            (SPARSE_BLOCK + 1, [(4095, 4097), (0, 1)]),
-        ] {
-            s.reset(n);
-            let mut want = vec![0u16; n];
-            for (k, (a, b)) in writes.into_iter().enumerate() {
-                s.fill(a..b, k as u16 + 1);
-                want[a..b].fill(k as u16 + 1);
-            }
-            *s.get_mut(n - 1) += 7;
-            want[n - 1] += 7;
-            assert_eq!((0..n).map(|i| s.get(i)).collect::<Vec<_>>(), want);
-        }
-    }
-
-    /// Both gathers hand out every item's elements in the items' order (within a bucket, for
-    /// `gather_buckets`), into a reused buffer, on any number of threads.
-    #[test]
-    fn gathers_keep_the_items_order() {
-        let items: Vec<u32> = (0..500).collect();
-        let elements = |&i: &u32| (0..i % 7).map(move |j| i * 10 + j);
-        let want: Vec<u32> = items.iter().flat_map(elements).collect();
-        let mut by_bucket = want.clone();
-        by_bucket.sort_by_key(|t| t % 5);
-        let lens_want: Vec<usize> = (0..5)
-            .map(|b| want.iter().filter(|&&t| t % 5 == b).count())
-            .collect();
-        for threads in [1, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
-                let mut got = vec![7; 3];
-                gather(&mut got, &items, 0, |i, e| {
-                    elements(i).for_each(|t| e.push(t))
-                });
-                assert_eq!(got, want);
-                let groups: Vec<&[u32]> = items.chunks(37).collect();
-                let lens = gather_buckets(
-                    &mut got,
-                    &groups,
-                    0,
-                    5,
-                    |t: &u32| (t % 5) as usize,
-                    |i, e| elements(i).for_each(|t| e.push(t)),
-                );
-                assert_eq!(got, by_bucket);
-                assert_eq!(lens, lens_want);
-            });
-        }
-    }
-
-    #[test]
-    fn groups_view_the_flat_buffer_in_place() {
-        let mut v: Vec<u32> = (0..8).collect();
-        let t = triples(&mut v);
-        assert_eq!(t, &[[0, 1, 2], [3, 4, 5]]);
-        t[1] = [30, 40, 50];
-        assert_eq!(v, [0, 1, 2, 30, 40, 50, 6, 7]);
-        let p = pairs(&mut v[1..]);
-        assert_eq!(p, &[[1, 2], [30, 40], [50, 6]]);
-        p[0][1] = 20;
-        assert_eq!(v[2], 20);
-        assert!(triples(&mut []).is_empty());
-        assert!(pairs(&mut v[..1]).is_empty());
-    }
-}
-
 /// Values per leaf in blocks of [`SPARSE_BLOCK`].
 pub(crate) const SPARSE_BLOCK: usize = 1 << 12;
 
@@ -382,5 +303,84 @@ impl<'a, T: Copy + Default> SparseBlock<'a, T> {
             self.values.resize(self.len, T::default());
         }
         self.values
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sparse array reads as the plain one it stands for, across blocks and after a reset
+    /// to a shorter length that reuses its blocks.
+    #[test]
+    fn sparse_reads_as_written_and_resets_to_zero() {
+        let mut s = Sparse::<u16>::default();
+        for (n, writes) in [
+            (3 * SPARSE_BLOCK + 5, [(10, 20), (4090, 8200)]),
+            (SPARSE_BLOCK + 1, [(4095, 4097), (0, 1)]),
+        ] {
+            s.reset(n);
+            let mut want = vec![0u16; n];
+            for (k, (a, b)) in writes.into_iter().enumerate() {
+                s.fill(a..b, k as u16 + 1);
+                want[a..b].fill(k as u16 + 1);
+            }
+            *s.get_mut(n - 1) += 7;
+            want[n - 1] += 7;
+            assert_eq!((0..n).map(|i| s.get(i)).collect::<Vec<_>>(), want);
+        }
+    }
+
+    /// Both gathers hand out every item's elements in the items' order (within a bucket, for
+    /// `gather_buckets`), into a reused buffer, on any number of threads.
+    #[test]
+    fn gathers_keep_the_items_order() {
+        let items: Vec<u32> = (0..500).collect();
+        let elements = |&i: &u32| (0..i % 7).map(move |j| i * 10 + j);
+        let want: Vec<u32> = items.iter().flat_map(elements).collect();
+        let mut by_bucket = want.clone();
+        by_bucket.sort_by_key(|t| t % 5);
+        let lens_want: Vec<usize> = (0..5)
+            .map(|b| want.iter().filter(|&&t| t % 5 == b).count())
+            .collect();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut got = vec![7; 3];
+                gather(&mut got, &items, 0, |i, e| {
+                    elements(i).for_each(|t| e.push(t))
+                });
+                assert_eq!(got, want);
+                let groups: Vec<&[u32]> = items.chunks(37).collect();
+                let lens = gather_buckets(
+                    &mut got,
+                    &groups,
+                    0,
+                    5,
+                    |t: &u32| (t % 5) as usize,
+                    |i, e| elements(i).for_each(|t| e.push(t)),
+                );
+                assert_eq!(got, by_bucket);
+                assert_eq!(lens, lens_want);
+            });
+        }
+    }
+
+    #[test]
+    fn groups_view_the_flat_buffer_in_place() {
+        let mut v: Vec<u32> = (0..8).collect();
+        let t = triples(&mut v);
+        assert_eq!(t, &[[0, 1, 2], [3, 4, 5]]);
+        t[1] = [30, 40, 50];
+        assert_eq!(v, [0, 1, 2, 30, 40, 50, 6, 7]);
+        let p = pairs(&mut v[1..]);
+        assert_eq!(p, &[[1, 2], [30, 40], [50, 6]]);
+        p[0][1] = 20;
+        assert_eq!(v[2], 20);
+        assert!(triples(&mut []).is_empty());
+        assert!(pairs(&mut v[..1]).is_empty());
     }
 }

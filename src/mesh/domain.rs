@@ -7,7 +7,7 @@
 //! numbered, so they are numbered once, without gaps, in the order they would have without a
 //! domain. The labels walk counts the triangles and edges as if there were no domain; this
 //! walk corrects the counts where the domain changes them. Only leaves near the domain's
-//! boundary or outside it are walked (`near_domain_boundary`): the rest are wholly inside with
+//! boundary or outside it are walked (found by `inside.rs`): the rest are wholly inside with
 //! their neighbours, and keep everything.
 
 use std::ops::Range;
@@ -26,24 +26,6 @@ fn within(sorted: &[u32], r: Range<usize>) -> &[u32] {
     let lo = sorted.partition_point(|&i| (i as usize) < r.start);
     let hi = sorted.partition_point(|&i| (i as usize) < r.end);
     &sorted[lo..hi]
-}
-
-/// The leaves (sorted) for which [`Ctx::leaf_domain_at`] finds something other than
-/// "wholly inside, and so are the leaves across its E and N sides": those not wholly
-/// inside (the runs `outside`), and those wholly inside across their W and S sides (whose
-/// E or N side they touch), `across` (sorted).
-fn near_domain_boundary(outside: &[Range<usize>], across: &[u32]) -> Vec<u32> {
-    let mut slow =
-        Vec::with_capacity(across.len() + outside.iter().map(|r| r.len()).sum::<usize>());
-    let mut rest = across;
-    for r in outside {
-        let before = rest.partition_point(|&m| (m as usize) < r.start);
-        slow.extend_from_slice(&rest[..before]);
-        rest = &rest[before..];
-        slow.extend(r.clone().map(|j| j as u32));
-    }
-    slow.extend_from_slice(rest);
-    slow
 }
 
 /// Marks for leaves beyond a chunk: the leaf and the bits of its vertices to keep.
@@ -65,13 +47,11 @@ impl Ctx<'_> {
     pub(super) fn domain_leaves(
         &self,
         dsides: &Sparse<u8>,
-        outside: &[Range<usize>],
-        across: &[u32],
+        slow: &[u32],
         out: &mut Sparse<u16>,
         used: &mut Sparse<u8>,
         totals: &mut [[u32; 4]],
     ) -> Vec<u32> {
-        let slow = near_domain_boundary(outside, across);
         // Every leaf as if wholly inside with its neighbours: 0 (its mask is not read: such a
         // leaf keeps all it owns, see `Ctx::vmask_of`) ...
         let n = self.flags.len();
@@ -87,7 +67,7 @@ impl Ctx<'_> {
             .enumerate()
             .map(|(ci, ((part, used), t))| {
                 let first = ci * CHUNK;
-                let slow = within(&slow, first..(first + CHUNK).min(n));
+                let slow = within(slow, first..(first + CHUNK).min(n));
                 let (mut later, mut acted) = (Vec::new(), Vec::new());
                 let Some(&start) = slow.first() else {
                     return (later, acted);

@@ -335,21 +335,22 @@ impl Ctx<'_> {
             .par_chunks_mut(CHUNK)
             .zip(voff.par_iter())
             .enumerate()
-            .for_each(
-                |(ci, (vb, &o))| match drops.get(ci).filter(|d| !d.is_empty()) {
-                    None => vb.iter_mut().for_each(|v| *v += o as u32),
-                    Some(d) => {
-                        let mut from = 0;
-                        for &(end, less) in d {
-                            let add = (o as u32).wrapping_sub(less);
-                            vb[from..end]
-                                .iter_mut()
-                                .for_each(|v| *v = v.wrapping_add(add));
-                            from = end;
-                        }
-                    }
-                },
-            );
+            .for_each(|(ci, (vb, &o))| {
+                // Without drops, one run of the whole chunk.
+                let whole = [(vb.len(), 0)];
+                let runs = drops
+                    .get(ci)
+                    .filter(|d| !d.is_empty())
+                    .map_or(&whole[..], |d| d);
+                let mut from = 0;
+                for &(end, less) in runs {
+                    let add = (o as u32).wrapping_sub(less);
+                    vb[from..end]
+                        .iter_mut()
+                        .for_each(|v| *v = v.wrapping_add(add));
+                    from = end;
+                }
+            });
         Ok(Plan {
             vbase,
             totals,

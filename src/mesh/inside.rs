@@ -47,23 +47,25 @@ fn flip_sides(b: u8) -> u8 {
 }
 
 /// Per leaf of `ctx` (a tree of `layout`, which has a domain), its pieces byte, stored as
-/// [`pieces_at`] reads it: 0 for a leaf wholly inside. Returns the runs of leaves (index
-/// ranges) not wholly inside, and the leaves wholly inside across their W and S sides
-/// (sorted; found as each run is written, its leaves in cache); an error if a leaf is coarser
-/// than the domain's boundary allows (the tree does not refine the layout's).
+/// [`pieces_at`] reads it: 0 for a leaf wholly inside. Returns the leaves near the domain's
+/// boundary, in order: those for which `Ctx::leaf_domain_at` finds something other than
+/// "wholly inside, and so are the leaves across its E and N sides", that is the leaves not
+/// wholly inside and those wholly inside across their W and S sides (whose E or N side they
+/// touch; found as each run of the others is written, its leaves in cache). An error if a
+/// leaf is coarser than the domain's boundary allows (the tree does not refine the layout's).
 ///
-/// Only those runs are written: the leaves wholly inside stay the zeros of a [`Sparse`],
+/// Only the runs of leaves not wholly inside are written: the leaves wholly inside stay the zeros of a [`Sparse`],
 /// allocated only near the domain's boundary.
 pub(super) fn domain_sides(
     ctx: &Ctx<'_>,
     layout: &Layout,
     out: &mut Sparse<u8>,
-) -> Result<(Vec<Range<usize>>, Vec<u32>), Error> {
+) -> Result<Vec<u32>, Error> {
     let d = layout.size_log2();
     let edges: Vec<Edge> = layout.domain_edges().map(Edge::new).collect();
     // The root's probe (1/4, 1/2) is inside if the row from (−3/4, 1/2), outside Q, crosses
     // the boundary an odd number of times.
-    let inside = edges.iter().filter(|e| e.crosses_row(0, -1, 0)).count() % 2 == 1;
+    let inside = odd(&edges, |e| e.crosses_row(0, -1, 0));
     out.reset(ctx.leaves.len());
     let mut walk = Walk {
         ctx,
@@ -85,7 +87,21 @@ pub(super) fn domain_sides(
     let mut across = walk.across;
     across.sort_unstable();
     across.dedup();
-    Ok((walk.runs, across))
+    Ok(merged(&walk.runs, &across))
+}
+
+/// The leaves of the runs `runs` and the leaves `across` (sorted, none in a run), in order.
+fn merged(runs: &[Range<usize>], across: &[u32]) -> Vec<u32> {
+    let mut all = Vec::with_capacity(across.len() + runs.iter().map(|r| r.len()).sum::<usize>());
+    let mut rest = across;
+    for r in runs {
+        let before = rest.partition_point(|&m| (m as usize) < r.start);
+        all.extend_from_slice(&rest[..before]);
+        rest = &rest[before..];
+        all.extend(r.clone().map(|j| j as u32));
+    }
+    all.extend_from_slice(rest);
+    all
 }
 
 /// The descent's state: the leaves (with their links), the cursor among them, and the output.

@@ -371,19 +371,13 @@ impl Ctx<'_> {
         if layout.domain().is_some() {
             // Which pieces of each leaf lie inside; then the counts corrected where the domain
             // changes them, and the vertices of the chunks near its boundary numbered again.
-            let (outside, across) = domain_sides(self, layout, &mut scratch.dsides)?;
+            let slow = domain_sides(self, layout, &mut scratch.dsides)?;
             let (mut dleaf, mut vused) = (
                 std::mem::take(&mut self.dleaf),
                 std::mem::take(&mut self.vused),
             );
-            self.dacted = self.domain_leaves(
-                &scratch.dsides,
-                &outside,
-                &across,
-                &mut dleaf,
-                &mut vused,
-                &mut totals,
-            );
+            self.dacted =
+                self.domain_leaves(&scratch.dsides, &slow, &mut dleaf, &mut vused, &mut totals);
             (self.dleaf, self.vused) = (dleaf, vused);
             lap(&mut times.domain);
             drops = self.number_vertices(&mut totals);
