@@ -553,7 +553,13 @@ impl Ctx<'_> {
         out: &mut Out<'_>,
     ) {
         let d = self.leaf_domain(i);
-        self.fill_leaf::<true>(i, cell, label, sh, out, d.as_ref());
+        if cell.is_none() && d.is_some_and(|d| d.sides == 0 && d.across == 0 && d.cut.is_none()) {
+            // Outside, with its E and N neighbours: no triangle, no edge, only the vertices it
+            // owns on the domain's boundary. Most of the leaves the domain acts at are such.
+            self.own_vertices::<true>(i, sh.shift, out);
+        } else {
+            self.fill_leaf::<true>(i, cell, label, sh, out, d.as_ref());
+        }
     }
 
     /// The owner `o` of leaf `k`'s NE corner, the leaf north of leaf `e` (the one holding the
@@ -715,15 +721,28 @@ impl Ctx<'_> {
         out: &mut Out<'_>,
         dom: Option<&LeafDomain>,
     ) {
-        let (vbase, shift) = (sh.vbase, sh.shift);
+        let vbase = sh.vbase;
+        self.own_vertices::<DOMAIN>(i, sh.shift, out);
+        let base = vbase[i];
+        let vertices = self.vertices_by(
+            i,
+            |bit| base + self.rank::<DOMAIN>(i, bit),
+            |o, bit| self.index::<DOMAIN>(o, bit, vbase),
+        );
+        let f = self.flags[i];
+        emit_leaf(&vertices, f, cell, label, &|l| sh.material(l), dom, out);
+    }
+
+    /// Writes the vertices leaf `i` owns and numbers (see [`Ctx::vmask_of`]), in the order of
+    /// `own`; `shift` turns key units into grid units.
+    #[inline]
+    fn own_vertices<const DOMAIN: bool>(&self, i: usize, shift: u32, out: &mut Out<'_>) {
         let k = self.leaves[i];
         // In grid units (a leaf with a Steiner centre is at least two units wide).
         let (x, y, s) = (k.x() >> shift, k.y() >> shift, k.side() >> shift);
         let h = s / 2;
         let f = self.flags[i];
-
-        // Owned vertices, in the order of `own`.
-        let (m, base) = (self.vmask_of::<DOMAIN>(i), vbase[i]);
+        let m = self.vmask_of::<DOMAIN>(i);
         let mut vertex = |bit: u8, dx: u32, dy: u32| {
             if m & bit != 0 {
                 out.vertex(x + dx, y + dy);
@@ -740,13 +759,6 @@ impl Ctx<'_> {
             vertex(own::NW, 0, s);
             vertex(own::NE, s, s);
         }
-
-        let vertices = self.vertices_by(
-            i,
-            |bit| base + self.rank::<DOMAIN>(i, bit),
-            |o, bit| self.index::<DOMAIN>(o, bit, vbase),
-        );
-        emit_leaf(&vertices, f, cell, label, &|l| sh.material(l), dom, out);
     }
 }
 
