@@ -191,8 +191,10 @@ impl Walk<'_> {
         }
         self.out.fill(lo..hi, flip_sides(pieces));
         // Those leaves precede the run's (in it, or in a square visited before): written
-        // already if not wholly inside.
-        for j in lo..hi {
+        // already if not wholly inside. Only leaves on the square's W or S side have such
+        // leaves across it (the others' are in the square).
+        let on_w_or_s = (lo..hi).filter(|&j| leaves[j].same_x(k) || leaves[j].same_y(k));
+        for j in on_w_or_s {
             for m in self.ctx.across_w_and_s(j).into_iter().flatten() {
                 if wholly_inside(self.out, m) {
                     self.across.push(m as u32);
