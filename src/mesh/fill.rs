@@ -735,7 +735,7 @@ impl Ctx<'_> {
 
     /// Writes the vertices leaf `i` owns and numbers (see [`Ctx::vmask_of`]), in the order of
     /// `own`; `shift` turns key units into grid units.
-    #[inline]
+    #[inline(always)]
     fn own_vertices<const DOMAIN: bool>(&self, i: usize, shift: u32, out: &mut Out<'_>) {
         let k = self.leaves[i];
         // In grid units (a leaf with a Steiner centre is at least two units wide).
