@@ -26,7 +26,7 @@
 //! iff it does.
 
 use super::error::{InputError, InputErrorKind as K, Site};
-use crate::layout::geom::{ring_edges, signed_area2, steps, Layout, Point, Polygon};
+use crate::layout::geom::{ring_edges, signed_area2, steps, Feature, Layout, Point, Polygon};
 
 /// Where a query point lies with respect to a set of rings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,9 +97,14 @@ struct EdgeGrid {
 }
 
 impl EdgeGrid {
-    /// The grid of the rings of `polygons`, `side` cells a side (at most; by default about
-    /// two edges a cell).
-    fn new<'a>(polygons: impl Iterator<Item = &'a Polygon>, side: Option<usize>) -> EdgeGrid {
+    /// The grid of the rings of `polygons` for locating the points `queries` (scaled by 4),
+    /// `side` cells a side (at most; by default about two edges a cell). A query's ray stays
+    /// in its row, so the rows holding none are left empty: the grid locates `queries` only.
+    fn new<'a>(
+        polygons: impl Iterator<Item = &'a Polygon>,
+        side: Option<usize>,
+        queries: &[Point],
+    ) -> EdgeGrid {
         let rings: Vec<&[Point]> = polygons.flat_map(|p| &p.rings).map(|r| &r[..]).collect();
         let mut edges = Vec::with_capacity(rings.iter().map(|r| r.len()).sum());
         for r in rings {
@@ -133,10 +138,18 @@ impl EdgeGrid {
             start: Vec::new(),
             segs: Vec::new(),
         };
-        // Each edge's cells, then the edges placed cell by cell (a counting sort: a CSR table).
+        let mut used = vec![false; g.rows];
+        for q in queries
+            .iter()
+            .filter(|q| (bbox[1]..=bbox[3]).contains(&q[1]))
+        {
+            used[g.row(q[1])] = true;
+        }
+        // Each edge's cells in those rows, then the edges placed cell by cell (a counting
+        // sort: a CSR table).
         let mut regs: Vec<(u32, u32)> = Vec::with_capacity(edges.len() + edges.len() / 4);
         for (k, e) in edges.iter().enumerate() {
-            g.cells_of(e, |c| regs.push((c as u32, k as u32)));
+            g.cells_of(e, &used, |c| regs.push((c as u32, k as u32)));
         }
         let mut start = vec![0u32; g.cols * g.rows + 1];
         for &(c, _) in &regs {
@@ -164,11 +177,11 @@ impl EdgeGrid {
         ((y - self.bbox[1]) >> self.shift[1]) as usize
     }
 
-    /// Calls `f` with every cell edge `e` passes through: for each row of its heights, the
-    /// columns of its x over the part of it in the row.
-    fn cells_of(&self, e: &Seg, mut f: impl FnMut(usize)) {
+    /// Calls `f` with every cell edge `e` passes through in the rows `used`: for each such
+    /// row of its heights, the columns of its x over the part of it in the row.
+    fn cells_of(&self, e: &Seg, used: &[bool], mut f: impl FnMut(usize)) {
         let (r0, r1) = (self.row(e.y0), self.row(e.y1));
-        for r in r0..=r1 {
+        for r in (r0..=r1).filter(|&r| used[r]) {
             let (c0, c1) = if e.y0 == e.y1 {
                 (self.col(e.x0), self.col(e.x1))
             } else {
@@ -183,10 +196,10 @@ impl EdgeGrid {
         }
     }
 
-    /// Where point `q` (scaled by 4) lies. Even-odd along the ray to the nearer side of the
-    /// box: a line meets each ring's boundary an even number of times (counting a
-    /// non-horizontal edge from `y0` up to, not including, `y1`), so the crossings left of a
-    /// point not on the boundary have the parity of those right of it.
+    /// Where point `q` (scaled by 4), one of the grid's queries, lies. Even-odd along the ray
+    /// to the nearer side of the box: a line meets each ring's boundary an even number of
+    /// times (counting a non-horizontal edge from `y0` up to, not including, `y1`), so the
+    /// crossings left of a point not on the boundary have the parity of those right of it.
     fn locate(&self, q: Point) -> Where {
         let [x, y] = q;
         let b = self.bbox;
@@ -217,7 +230,7 @@ impl EdgeGrid {
 
 /// Classifies `queries` (coordinates scaled by 4) against the rings of `polygons` (unscaled).
 fn locate<'a>(polygons: impl Iterator<Item = &'a Polygon>, queries: &[Point]) -> Vec<Where> {
-    let grid = EdgeGrid::new(polygons, None);
+    let grid = EdgeGrid::new(polygons, None, queries);
     queries.iter().map(|&q| grid.locate(q)).collect()
 }
 
@@ -244,6 +257,16 @@ const EMPTY: [i64; 4] = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
 fn bounding_box(ring: &[Point]) -> [i64; 4] {
     ring.iter()
         .fold(EMPTY, |b, v| union(b, [v[0], v[1], v[0], v[1]]))
+}
+
+/// Whether two closed boxes meet.
+fn meet(a: [i64; 4], b: [i64; 4]) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
+/// Polygon `pi` of feature `fi`, for an error.
+fn feature_site(features: &[Feature], fi: usize, pi: usize) -> Site {
+    Site::feature(fi, Some(&features[fi].name)).polygon(pi)
 }
 
 fn union(a: [i64; 4], b: [i64; 4]) -> [i64; 4] {
@@ -273,9 +296,17 @@ impl QueryGrid {
     /// At most this many cells a side: the table stays small beside the edges swept.
     const CELLS: i64 = 128;
 
+    /// The grid of `queries` over `bbox`, with about four cells a query (the table costs what
+    /// the queries do), at most [`QueryGrid::CELLS`] a side.
     fn new(queries: &[Point], bbox: [i64; 4]) -> QueryGrid {
+        let most = (2.0 * (queries.len() as f64).sqrt()) as i64;
+        QueryGrid::with_cells(queries, bbox, most.clamp(1, Self::CELLS))
+    }
+
+    /// The grid of `queries` over `bbox`, at most `most` cells a side.
+    fn with_cells(queries: &[Point], bbox: [i64; 4], most: i64) -> QueryGrid {
         let extent = (bbox[2] - bbox[0]).max(bbox[3] - bbox[1]).max(0) + 1;
-        let side = (extent + Self::CELLS - 1) / Self::CELLS;
+        let side = (extent + most - 1) / most;
         let cells = ((extent + side - 1) / side) as usize;
         let mut g = QueryGrid {
             x0: bbox[0],
@@ -353,6 +384,10 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
     for (pi, p) in domain.iter().enumerate() {
         for (ri, r) in p.rings.iter().enumerate() {
             for (ei, (a, b)) in ring_edges(r).enumerate() {
+                let edge_box = union([a[0], a[1], a[0], a[1]], [b[0], b[1], b[0], b[1]]);
+                if !meet(edge_box, bbox) {
+                    continue; // its points lie in its box
+                }
                 let (st, n) = steps(a, b);
                 for t in 0..n {
                     let c = [a[0] + t * st[0], a[1] + t * st[1]];
@@ -380,8 +415,6 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
         .zip(&boxes)
         .filter(|(_, b)| grid.any_in(**b))
         .map(|(p, _)| p);
-    let feature_site =
-        |fi: usize, pi: usize| Site::feature(fi, Some(&features[fi].name)).polygon(pi);
     let hits = locate(near, &queries);
     if let Some(k) = hits.iter().position(|&w| w == Where::Inside) {
         let q = queries[k];
@@ -393,7 +426,7 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
                 .map(|pj| (fi, pj))
         });
         let (fi, pj) = culprit.unwrap_or((0, 0));
-        let site = feature_site(fi, pj);
+        let site = feature_site(features, fi, pj);
         let other = Site::domain().polygon(pi).ring(ri).edge(ei);
         let message = format!(
             "{site}: the domain boundary ({other}) passes through its interior at {}: a feature must lie inside the domain (touching or running along its boundary is allowed)",
@@ -401,8 +434,12 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
         );
         return Err(InputError::pair(K::CrossesDomain, &site, &other, message));
     }
-    // One interior point of each polygon: a quarter unit inside from the middle of the first
-    // step of its outer ring.
+    check_interior_points(features, domain)
+}
+
+/// Checks that one interior point of each polygon of `features` lies in the domain: a quarter
+/// unit inside from the middle of the first step of its outer ring.
+fn check_interior_points(features: &[Feature], domain: &[Polygon]) -> Result<(), InputError> {
     let mut probes: Vec<Point> = Vec::new();
     let mut owners: Vec<(usize, usize)> = Vec::new();
     for (fi, f) in features.iter().enumerate() {
@@ -425,7 +462,7 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
     let inside = locate(domain.iter(), &probes);
     if let Some(k) = inside.iter().position(|&w| w != Where::Inside) {
         let (fi, pi) = owners[k];
-        let site = feature_site(fi, pi);
+        let site = feature_site(features, fi, pi);
         let other = Site::domain();
         let message = format!(
             "{site} lies outside the domain (its interior point {} is not in it): a feature must lie inside the domain",
@@ -478,14 +515,19 @@ mod tests {
         );
     }
 
-    /// The grid never misses a query in a box (cells of side 1 and of side 3 here, boxes
-    /// touching a query at each of their sides), and finds none where no cell has one.
+    /// The grid never misses a query in a box (cells of side 1 and of side 3 here, and the
+    /// coarser ones five queries get by default; boxes touching a query at each of their
+    /// sides), and finds none where no cell has one.
     #[test]
     fn query_grid_is_conservative() {
         let queries: Vec<Point> = vec![[5, 7], [40, 0], [-6, 23], [100, 100], [62, 62]];
-        for extent in [20, 300] {
+        for (extent, fine) in [(20, true), (300, true), (20, false), (300, false)] {
             let bbox = [-3, -2, extent, extent];
-            let g = QueryGrid::new(&queries, bbox);
+            let g = if fine {
+                QueryGrid::with_cells(&queries, bbox, QueryGrid::CELLS)
+            } else {
+                QueryGrid::new(&queries, bbox)
+            };
             let mut misses = 0;
             for x0 in -4..30 {
                 for y0 in -4..30 {
@@ -503,7 +545,7 @@ mod tests {
                     }
                 }
             }
-            assert!(misses > 0);
+            assert!(misses > 0 || !fine);
         }
         assert!(!QueryGrid::new(&queries, [0, 0, 9, 9]).any_in(EMPTY));
     }
@@ -539,9 +581,17 @@ mod tests {
             .collect();
         let want: Vec<Where> = qs.iter().map(|&q| scan(q)).collect();
         for side in [1, 2, 3, 7, 16, 100] {
-            let g = EdgeGrid::new(ps.iter(), Some(side));
+            let g = EdgeGrid::new(ps.iter(), Some(side), &qs);
             let got: Vec<Where> = qs.iter().map(|&q| g.locate(q)).collect();
             assert_eq!(got, want, "{side} cells a side");
+            // Built for a few of the points (the other rows left empty), it locates those.
+            for (every, from) in [(97, 0), (13, 5), (1000, 0)] {
+                let (few, want): (Vec<Point>, Vec<Where>) =
+                    (qs.iter().zip(&want).skip(from).step_by(every)).unzip();
+                let g = EdgeGrid::new(ps.iter(), Some(side), &few);
+                let got: Vec<Where> = few.iter().map(|&q| g.locate(q)).collect();
+                assert_eq!(got, want, "{side} cells a side, every {every}th point");
+            }
         }
         assert_eq!(locate(ps.iter(), &qs), want);
         assert!(locate([].iter(), &qs).iter().all(|&w| w == Where::Outside));
