@@ -259,6 +259,15 @@ fn bounding_box(ring: &[Point]) -> [i64; 4] {
         .fold(EMPTY, |b, v| union(b, [v[0], v[1], v[0], v[1]]))
 }
 
+/// The bounding box of a ring in the diagonal coordinates (x + y, x − y): with its box, its
+/// bounding octagon.
+fn diagonal_box(ring: &[Point]) -> [i64; 4] {
+    ring.iter().fold(EMPTY, |b, v| {
+        let (u, w) = (v[0] + v[1], v[0] - v[1]);
+        union(b, [u, w, u, w])
+    })
+}
+
 /// Whether two closed boxes meet.
 fn meet(a: [i64; 4], b: [i64; 4]) -> bool {
     a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
@@ -404,16 +413,35 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
             }
         }
     }
-    // Only the polygons whose box holds a query can hold one, so the sweep takes only their
-    // edges (most copper lies away from the board's edge). Exact: a polygon's rings hold a
-    // point an odd number of times iff the polygon does, so leaving out polygons that hold
-    // none of the points changes no parity.
+    // Only the polygons whose bounding octagon holds a query can hold one, so the sweep takes
+    // only their edges (most copper lies away from the board's edge, and a ground pour that
+    // follows a rounded board corner at a clearance holds the corner's points in its box, not
+    // in its octagon). Exact: a polygon's rings hold a point an odd number of times iff the
+    // polygon does, so leaving out polygons that hold none of the points changes no parity.
+    // The coarse grid tells the boxes that may hold one; their queries are then looked at.
     let grid = QueryGrid::new(&queries, bbox);
+    let mut by_y = queries.clone();
+    by_y.sort_unstable_by_key(|q| (q[1], q[0]));
+    let octagon_holds_one = |p: &Polygon, b: [i64; 4]| {
+        let from = by_y.partition_point(|q| q[1] < 4 * b[1]);
+        let mut in_box = by_y[from..]
+            .iter()
+            .take_while(|q| q[1] <= 4 * b[3])
+            .filter(|q| (4 * b[0]..=4 * b[2]).contains(&q[0]));
+        // The extremes of x + y and x − y, found at the first query in the box.
+        let mut diagonals = None;
+        in_box.any(|q| {
+            let ring = p.rings.first().map_or(&[][..], |r| &r[..]);
+            let d = *diagonals.get_or_insert_with(|| diagonal_box(ring));
+            (4 * d[0]..=4 * d[2]).contains(&(q[0] + q[1]))
+                && (4 * d[1]..=4 * d[3]).contains(&(q[0] - q[1]))
+        })
+    };
     let near = features
         .iter()
         .flat_map(|f| &f.polygons)
         .zip(&boxes)
-        .filter(|(_, b)| grid.any_in(**b))
+        .filter(|(p, b)| grid.any_in(**b) && octagon_holds_one(p, **b))
         .map(|(p, _)| p);
     let hits = locate(near, &queries);
     if let Some(k) = hits.iter().position(|&w| w == Where::Inside) {
