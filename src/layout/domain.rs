@@ -20,10 +20,10 @@
 //! an odd number of feature rings hold it (and inside M iff an odd number of M's rings do). The
 //! edges are put in a grid of cells, and each query counts the crossings of its ray to the
 //! nearer side of their box, in the cells between only: the queries on the boundary of M lie
-//! near that box's sides (the board's edge), where few edges are. The boundary's points are
-//! located only against the polygons whose bounding box may hold one (a coarse grid of them
-//! tells), which leaves out most copper: a polygon's rings hold a point an odd number of times
-//! iff it does.
+//! near that box's sides (the board's edge), where few edges are, and only the rows holding a
+//! query get edges. The boundary's points are located only against the polygons whose bounding
+//! octagon holds one (a coarse grid of the points tells which boxes may), which leaves out most
+//! copper: a polygon's rings hold a point an odd number of times iff it does.
 
 use super::error::{InputError, InputErrorKind as K, Site};
 use crate::layout::geom::{ring_edges, signed_area2, steps, Feature, Layout, Point, Polygon};

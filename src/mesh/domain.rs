@@ -80,7 +80,12 @@ impl Ctx<'_> {
                     let cell = self.cell(i, &mut c);
                     if t[0] != u32::MAX {
                         let (tr, b) = self.counts(i, cell, None);
-                        let (dtr, db) = self.counts(i, cell, Some(&dom));
+                        // Outside with its E and N neighbours, without a record: nothing.
+                        let (dtr, db) = if dom.sides == 0 && dom.across == 0 && cell.is_none() {
+                            (0, 0)
+                        } else {
+                            self.counts(i, cell, Some(&dom))
+                        };
                         t[1] = t[1] - tr + dtr;
                         t[2] = t[2] - b + db;
                         t[3] = t[3] - (tr > 0) as u32 + (dtr > 0) as u32;
