@@ -393,8 +393,7 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
     for (pi, p) in domain.iter().enumerate() {
         for (ri, r) in p.rings.iter().enumerate() {
             for (ei, (a, b)) in ring_edges(r).enumerate() {
-                let edge_box = union([a[0], a[1], a[0], a[1]], [b[0], b[1], b[0], b[1]]);
-                if !meet(edge_box, bbox) {
+                if !meet(bounding_box(&[a, b]), bbox) {
                     continue; // its points lie in its box
                 }
                 let (st, n) = steps(a, b);
@@ -418,7 +417,8 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
     // follows a rounded board corner at a clearance holds the corner's points in its box, not
     // in its octagon). Exact: a polygon's rings hold a point an odd number of times iff the
     // polygon does, so leaving out polygons that hold none of the points changes no parity.
-    // The coarse grid tells the boxes that may hold one; their queries are then looked at.
+    // The coarse grid tells the boxes that may hold one; the queries in the rows of such a
+    // box are then looked at.
     let grid = QueryGrid::new(&queries, bbox);
     let mut by_y = queries.clone();
     by_y.sort_unstable_by_key(|q| (q[1], q[0]));
@@ -429,9 +429,9 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
             .take_while(|q| q[1] <= 4 * b[3])
             .filter(|q| (4 * b[0]..=4 * b[2]).contains(&q[0]));
         // The extremes of x + y and x − y, found at the first query in the box.
+        let ring = p.rings.first().map_or(&[][..], |r| &r[..]);
         let mut diagonals = None;
         in_box.any(|q| {
-            let ring = p.rings.first().map_or(&[][..], |r| &r[..]);
             let d = *diagonals.get_or_insert_with(|| diagonal_box(ring));
             (4 * d[0]..=4 * d[2]).contains(&(q[0] + q[1]))
                 && (4 * d[1]..=4 * d[3]).contains(&(q[0] - q[1]))

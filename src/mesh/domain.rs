@@ -80,8 +80,7 @@ impl Ctx<'_> {
                     let cell = self.cell(i, &mut c);
                     if t[0] != u32::MAX {
                         let (tr, b) = self.counts(i, cell, None);
-                        // Outside with its E and N neighbours, without a record: nothing.
-                        let (dtr, db) = if dom.sides == 0 && dom.across == 0 && cell.is_none() {
+                        let (dtr, db) = if cell.is_none() && dom.outside_with_e_and_n() {
                             (0, 0)
                         } else {
                             self.counts(i, cell, Some(&dom))

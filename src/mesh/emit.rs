@@ -114,6 +114,12 @@ impl LeafDomain {
         self.sides & (1 << side) != 0
     }
 
+    /// Whether the leaf and the leaves across its E and N sides are outside where they touch
+    /// it: without a record, such a leaf writes no triangle and no edge.
+    pub(crate) fn outside_with_e_and_n(&self) -> bool {
+        self.sides == 0 && self.across == 0
+    }
+
     /// Sixteen bits: sides in 0..4, cut in 4, slash in 5, across in 8..12.
     const fn bits(self) -> u16 {
         let cut = match self.cut {

@@ -553,7 +553,7 @@ impl Ctx<'_> {
         out: &mut Out<'_>,
     ) {
         let d = self.leaf_domain(i);
-        if cell.is_none() && d.is_some_and(|d| d.sides == 0 && d.across == 0 && d.cut.is_none()) {
+        if cell.is_none() && d.is_some_and(|d| d.outside_with_e_and_n()) {
             // Outside, with its E and N neighbours: no triangle, no edge, only the vertices it
             // owns on the domain's boundary. Most of the leaves the domain acts at are such.
             self.own_vertices::<true>(i, sh.shift, out);
