@@ -254,18 +254,16 @@ fn polygon_holds(p: &Polygon, q: Point) -> bool {
 /// The box of no point (`[x0, y0, x1, y1]`, empty as x0 > x1).
 const EMPTY: [i64; 4] = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
 
-fn bounding_box(ring: &[Point]) -> [i64; 4] {
-    ring.iter()
+fn bounding_box(points: impl IntoIterator<Item = Point>) -> [i64; 4] {
+    points
+        .into_iter()
         .fold(EMPTY, |b, v| union(b, [v[0], v[1], v[0], v[1]]))
 }
 
 /// The bounding box of a ring in the diagonal coordinates (x + y, x − y): with its box, its
 /// bounding octagon.
 fn diagonal_box(ring: &[Point]) -> [i64; 4] {
-    ring.iter().fold(EMPTY, |b, v| {
-        let (u, w) = (v[0] + v[1], v[0] - v[1]);
-        union(b, [u, w, u, w])
-    })
+    bounding_box(ring.iter().map(|v| [v[0] + v[1], v[0] - v[1]]))
 }
 
 /// Whether two closed boxes meet.
@@ -380,7 +378,11 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
     let boxes: Vec<[i64; 4]> = features
         .iter()
         .flat_map(|f| &f.polygons)
-        .map(|p| p.rings.first().map_or(EMPTY, |r| bounding_box(r)))
+        .map(|p| {
+            p.rings
+                .first()
+                .map_or(EMPTY, |r| bounding_box(r.iter().copied()))
+        })
         .collect();
     let bbox = boxes.iter().fold(EMPTY, |a, b| union(a, *b));
     if bbox[0] > bbox[2] {
@@ -393,7 +395,7 @@ pub(crate) fn check_inside_domain(layout: &Layout, domain: &[Polygon]) -> Result
     for (pi, p) in domain.iter().enumerate() {
         for (ri, r) in p.rings.iter().enumerate() {
             for (ei, (a, b)) in ring_edges(r).enumerate() {
-                if !meet(bounding_box(&[a, b]), bbox) {
+                if !meet(bounding_box([a, b]), bbox) {
                     continue; // its points lie in its box
                 }
                 let (st, n) = steps(a, b);

@@ -80,11 +80,7 @@ impl Ctx<'_> {
                     let cell = self.cell(i, &mut c);
                     if t[0] != u32::MAX {
                         let (tr, b) = self.counts(i, cell, None);
-                        let (dtr, db) = if cell.is_none() && dom.outside_with_e_and_n() {
-                            (0, 0)
-                        } else {
-                            self.counts(i, cell, Some(&dom))
-                        };
+                        let (dtr, db) = self.counts(i, cell, Some(&dom));
                         t[1] = t[1] - tr + dtr;
                         t[2] = t[2] - b + db;
                         t[3] = t[3] - (tr > 0) as u32 + (dtr > 0) as u32;

@@ -190,6 +190,11 @@ impl Ctx<'_> {
         dom: Option<&LeafDomain>,
     ) -> (u32, u32) {
         let f = self.flags[i];
+        if let Some(d) = dom {
+            if cell.is_none() && d.outside_with_e_and_n() {
+                return (0, 0); // most of the leaves the domain acts at
+            }
+        }
         let copper_edges = cell.map_or(0, |c| pop(input_sides(c, f)) + (c.diag != 0) as u32);
         if let Some(d) = dom {
             return self.domain_counts(i, cell, d, copper_edges);
@@ -292,16 +297,21 @@ impl Ctx<'_> {
                 // Each acted leaf ends a run of bases that drop alike (itself included); the
                 // chunk's end ends the last. Wrapping: the counts are exact modulo 2^32, and
                 // the true ones fit.
+                // A run that drops as the one before extends it.
+                let push = |drops: &mut Drops, end: usize, less: u32| match drops.last_mut() {
+                    Some(last) if last.1 == less => last.0 = end,
+                    _ => drops.push((end, less)),
+                };
                 let mut less = 0u32;
                 for &i in self.acted_in(first..first + len) {
                     let i = i as usize;
-                    drops.push((i + 1 - first, less));
+                    push(&mut drops, i + 1 - first, less);
                     less = less
                         .wrapping_add(self.owned_count::<false>(i))
                         .wrapping_sub(self.owned_count::<true>(i));
                 }
                 if !drops.is_empty() {
-                    drops.push((len, less));
+                    push(&mut drops, len, less);
                 }
                 t[0] = t[0].wrapping_sub(less);
                 drops

@@ -54,8 +54,8 @@ fn flip_sides(b: u8) -> u8 {
 /// touch; found as each run of the others is written, its leaves in cache). An error if a
 /// leaf is coarser than the domain's boundary allows (the tree does not refine the layout's).
 ///
-/// Only the runs of leaves not wholly inside are written: the leaves wholly inside stay the zeros of a [`Sparse`],
-/// allocated only near the domain's boundary.
+/// Only the runs of leaves not wholly inside are written: the leaves wholly inside stay the
+/// zeros of a [`Sparse`], allocated only near the domain's boundary.
 pub(super) fn domain_sides(
     ctx: &Ctx<'_>,
     layout: &Layout,
