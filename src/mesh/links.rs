@@ -1,7 +1,8 @@
 //! The links pass: each leaf finds the leaves holding the cells just east and just north of
 //! its lower-left corner (searching forward from its own index, or from where the last link
 //! out of a quadrant of the same level landed: a count without branches over the next few
-//! leaves, which hold the cell about half the time, else a galloping search).
+//! leaves, which hold the cell about half the time, else a binary search of the next few
+//! dozen, else a galloping search over every 64th leaf's key and a binary search between two).
 //! That tells it whether its E and N sides are finer, and it tells a coarser neighbour, always
 //! a later leaf, that *its* W or S side is finer, so no leaf searches west or south.
 //!
@@ -15,7 +16,7 @@ use crate::key::{Dir, Key, MAX_LEVEL};
 use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::{BORDER, CHUNK, FINER, NONE};
 use crate::slices::{for_overwrite, reset};
-use crate::tree::gallop_forward;
+use crate::tree::{gallop_forward, samples};
 
 /// What the links pass finds, per leaf.
 #[derive(Debug, Default)]
@@ -39,6 +40,7 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     for_overwrite(east, n, 0);
     for_overwrite(north, n, 0);
     reset(flags, n, 0);
+    let samples = &samples(leaves);
     let walked: Vec<(bool, Vec<(u32, u8)>)> = east
         .par_chunks_mut(CHUNK)
         .zip(north.par_chunks_mut(CHUNK))
@@ -54,8 +56,8 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                 let i = first + j;
                 let l = k.level();
                 let (e, n) = (
-                    link(leaves, i, k, Dir::E, &mut ce),
-                    link(leaves, i, k, Dir::N, &mut cn),
+                    link(leaves, samples, i, k, Dir::E, &mut ce),
+                    link(leaves, samples, i, k, Dir::N, &mut cn),
                 );
                 (es[j], ns[j]) = (e, n);
                 // On the S or W border of Q: y or x 0, as Q's.
@@ -113,7 +115,14 @@ const LEVELS: usize = MAX_LEVEL as usize;
 /// the quadrants' order), so the search starts at the cursor or at `i`, whichever is later:
 /// a short step along the sibling's side instead of a gallop from `i` across the quadrant.
 #[inline(always)]
-fn link(leaves: &[Key], i: usize, k: Key, d: Dir, cursors: &mut [usize; LEVELS]) -> u32 {
+fn link(
+    leaves: &[Key],
+    samples: &[Key],
+    i: usize,
+    k: Key,
+    d: Dir,
+    cursors: &mut [usize; LEVELS],
+) -> u32 {
     // East of a west child is its sibling, where the next leaf starts (the root is no child).
     if d == Dir::E && k.level() > 0 && k.child_index() & 1 == 0 {
         return i as u32 + 1;
@@ -131,7 +140,7 @@ fn link(leaves: &[Key], i: usize, k: Key, d: Dir, cursors: &mut [usize; LEVELS])
         i as u32 + 2
     } else {
         let cursor = &mut cursors[k.common_level(nb) as usize];
-        *cursor = gallop_forward(leaves, i.max(*cursor), cell);
+        *cursor = gallop_forward(leaves, samples, i.max(*cursor), cell);
         *cursor as u32
     }
 }

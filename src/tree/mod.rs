@@ -74,9 +74,10 @@ pub(crate) fn gallop(leaves: &[Key], hint: usize, cell: Key) -> usize {
 /// a galloping search's branches are what costs there). Most of the rest lie within the next
 /// few dozen, searched by a binary search of fixed length, whose loop has no branch to
 /// mispredict but its end (1e7 board, one thread: the links pass 0.95 of its time with a
-/// gallop past the first eight; windows of 16, 64 and 128 gained less).
+/// gallop past the first eight; windows of 16, 64 and 128 gained less). Further on, it
+/// gallops over `samples` (those of `leaves`, see [`samples`], or none).
 #[inline(always)]
-pub(crate) fn gallop_forward(leaves: &[Key], from: usize, cell: Key) -> usize {
+pub(crate) fn gallop_forward(leaves: &[Key], samples: &[Key], from: usize, cell: Key) -> usize {
     const NEAR: usize = 8;
     const MID: usize = 32;
     match leaves.get(from + NEAR) {
@@ -90,10 +91,39 @@ pub(crate) fn gallop_forward(leaves: &[Key], from: usize, cell: Key) -> usize {
                 let mid = &leaves[from + NEAR + 1..from + MID];
                 from + NEAR + mid.partition_point(|&k| k <= cell)
             }
+            _ if !samples.is_empty() && leaves[from] <= cell => {
+                gallop_samples(leaves, samples, from, cell)
+            }
             _ => gallop(leaves, from, cell),
         },
     }
 }
+
+/// The last index at or after `from` whose key is `<= cell`, for `leaves[from] <= cell`: a
+/// gallop over the samples from `from`'s, then a binary search between two samples.
+fn gallop_samples(leaves: &[Key], samples: &[Key], from: usize, cell: Key) -> usize {
+    // samples[s] = leaves[s * SAMPLE] <= leaves[from] <= cell.
+    let s = gallop(samples, from / SAMPLE, cell);
+    let lo = (s * SAMPLE).max(from);
+    let hi = ((s + 1) * SAMPLE).min(leaves.len());
+    lo + leaves[lo..hi].partition_point(|&k| k <= cell) - 1
+}
+
+/// Every [`SAMPLE`]-th key of a sorted slice, for [`gallop_forward`].
+pub(crate) fn samples(keys: &[Key]) -> Vec<Key> {
+    // In parallel: each sample is a cache line of its own.
+    (0..keys.len().div_ceil(SAMPLE))
+        .into_par_iter()
+        .map(|s| keys[s * SAMPLE])
+        .collect()
+}
+
+/// The spacing of [`samples`]. A search past the windows of [`gallop_forward`] gallops over
+/// the samples (1.2 MB for ten million leaves, mostly in cache), then binary-searches the run
+/// of keys between two: a gallop over the keys themselves probes about twice as often far from
+/// `from`, each probe a cache miss (1e7 board, one thread: the links pass 0.85 of its time; 32
+/// and 128 did no better).
+pub(crate) const SAMPLE: usize = 64;
 
 /// The first index at or after `from` whose key is not below `key`, in a sorted slice whose
 /// keys before `from` all are: galloping forward from `from`, O(log distance).
@@ -469,6 +499,22 @@ mod tests {
     }
 
     #[test]
+    fn the_sampled_search_agrees_with_a_plain_binary_search() {
+        // 1024 leaves, 16 samples: holders up to 15 samples on, and at either end of a run.
+        let t = uniform(5);
+        let leaves = t.leaves();
+        let samples = samples(leaves);
+        assert_eq!(samples.len(), leaves.len() / SAMPLE);
+        for from in (0..leaves.len()).step_by(7) {
+            for &cell in leaves[from..].iter().step_by(3) {
+                let cell = cell.first_cell();
+                let want = leaves.partition_point(|&k| k <= cell) - 1;
+                assert_eq!(gallop_forward(leaves, &samples, from, cell), want);
+            }
+        }
+    }
+
+    #[test]
     fn the_searches_agree_with_a_plain_binary_search() {
         // Leaves of a uniform tree of level 3, with every cell of level 3 as target: holders
         // from the next leaf to the last (63 on), so each of gallop_forward's three windows.
@@ -479,7 +525,7 @@ mod tests {
                 let cell = cell.first_cell();
                 let want = leaves.partition_point(|&k| k <= cell) - 1;
                 assert_eq!(gallop(leaves, from, cell), want);
-                assert_eq!(gallop_forward(leaves, from, cell), want);
+                assert_eq!(gallop_forward(leaves, &[], from, cell), want);
                 let lower = leaves.partition_point(|&k| k < cell);
                 assert_eq!(lower_bound_from(leaves, from.min(lower), cell), lower);
             }
