@@ -100,7 +100,9 @@ pub(crate) fn gallop_forward(leaves: &[Key], samples: &[Key], from: usize, cell:
 }
 
 /// The last index at or after `from` whose key is `<= cell`, for `leaves[from] <= cell`: a
-/// gallop over the samples from `from`'s, then a binary search between two samples.
+/// gallop over the samples from `from`'s, then a binary search between two samples. Not
+/// inlined: it is rare, and inlined it made the links' loop 10 instructions a leaf longer.
+#[inline(never)]
 fn gallop_samples(leaves: &[Key], samples: &[Key], from: usize, cell: Key) -> usize {
     // samples[s] = leaves[s * SAMPLE] <= leaves[from] <= cell.
     let s = gallop(samples, from / SAMPLE, cell);
