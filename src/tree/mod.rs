@@ -113,11 +113,12 @@ fn gallop_samples(leaves: &[Key], samples: &[Key], from: usize, cell: Key) -> us
 
 /// Every [`SAMPLE`]-th key of a sorted slice, for [`gallop_forward`].
 pub(crate) fn samples(keys: &[Key]) -> Vec<Key> {
-    // In parallel: each sample is a cache line of its own.
-    (0..keys.len().div_ceil(SAMPLE))
-        .into_par_iter()
-        .map(|s| keys[s * SAMPLE])
-        .collect()
+    let n = keys.len().div_ceil(SAMPLE);
+    // In parallel where that pays: each sample is a cache line of its own.
+    if n < 1 << 12 {
+        return keys.iter().step_by(SAMPLE).copied().collect();
+    }
+    (0..n).into_par_iter().map(|s| keys[s * SAMPLE]).collect()
 }
 
 /// The spacing of [`samples`]. A search past the windows of [`gallop_forward`] gallops over
