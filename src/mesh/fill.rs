@@ -17,6 +17,7 @@ use crate::error::Error;
 use crate::key::{Dir, Key, MAX_LEVEL};
 use crate::layout::geom::Layout;
 use crate::mesh::boundary::{CellInfo, E, N, S, W};
+use crate::mesh::labels::label_of;
 use crate::mesh::{
     emit_leaf, input_sides, offsets, prefetch, Ctx, LeafDomain, LeafVertices, Mesh, Sink, BORDER,
     CHUNK, FINER,
@@ -385,6 +386,7 @@ impl Ctx<'_> {
         layout: &Layout,
         plan: &mut Plan,
         labels: &mut Vec<u32>,
+        placeholders: &[Vec<u32>],
         mesh: &mut Mesh,
     ) {
         let n = self.leaves.len();
@@ -447,7 +449,8 @@ impl Ctx<'_> {
                     start: toff[ci],
                     next: 0,
                 };
-                this.fill_chunk(leaves, &labs[first..], &sh, &mut out, &mut firsts);
+                let labs = (&labs[first..], &placeholders[ci][..]);
+                this.fill_chunk(leaves, labs, &sh, &mut out, &mut firsts);
             });
             let next = (w + 1) * WAVE * CHUNK;
             if next < n {
@@ -465,15 +468,15 @@ impl Ctx<'_> {
         }
     }
 
-    /// Fills the leaves `leaves` of one chunk (labels `labs`, from the chunk's first) into
-    /// `out`, noting each one's first triangle in `firsts`. The leaves the domain acts at, few
+    /// Fills the leaves `leaves` of one chunk (labels `labs`, from the chunk's first, with
+    /// their placeholders' labels; see [`label_of`]) into `out`, noting each one's first triangle in `firsts`. The leaves the domain acts at, few
     /// (they follow its boundary), are filled apart; the runs between them, and the whole
     /// chunk without a domain, as if there were none, so that such a run tests nothing.
     #[inline]
     fn fill_chunk(
         &self,
         leaves: Range<usize>,
-        labs: &[u32],
+        (labs, placeholders): (&[u32], &[u32]),
         sh: &Shared<'_>,
         out: &mut Out<'_>,
         firsts: &mut Firsts<'_>,
@@ -488,17 +491,18 @@ impl Ctx<'_> {
         for stop in acted.chain([None]) {
             let end = stop.unwrap_or(leaves.end);
             let labs = &labs[from - leaves.start..];
-            self.fill_run(from..end, labs, &mut c, sh, out, firsts);
+            self.fill_run(from..end, (labs, placeholders), &mut c, sh, out, firsts);
             let Some(i) = stop else { break };
             let before = out.nt;
             let cell = self.cell(i, &mut c);
-            self.fill_domain_leaf(i, cell, labs[i - from], sh, out);
+            let label = label_of(labs[i - from], placeholders);
+            self.fill_domain_leaf(i, cell, label, sh, out);
             firsts.note(before, out.nt);
             from = i + 1;
         }
     }
 
-    /// Fills the leaves `run` (labels `labs` from the run's first), which the domain, if any,
+    /// Fills the leaves `run` (labels `labs` from the run's first, as in [`Ctx::fill_chunk`]), which the domain, if any,
     /// leaves alone, as if there were none: with the domain's vertex bases the ranks are the
     /// same. Such a leaf keeps all it owns. Of another owner it takes the SW corner (rank 0
     /// either way) or, where that owner is coarser, a midpoint of its S or W side; such an
@@ -509,7 +513,7 @@ impl Ctx<'_> {
     fn fill_run(
         &self,
         run: Range<usize>,
-        labs: &[u32],
+        (labs, placeholders): (&[u32], &[u32]),
         c: &mut usize,
         sh: &Shared<'_>,
         out: &mut Out<'_>,
@@ -533,6 +537,7 @@ impl Ctx<'_> {
                 prefetch(&self.north, e);
             }
             let cell = self.copper().at(key, c);
+            let label = label_of(label, placeholders);
             let before = out.nt;
             if plain(flags, cell) {
                 let leaf = Own {

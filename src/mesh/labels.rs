@@ -9,6 +9,20 @@ use crate::slices::for_overwrite;
 /// A chunk's placeholders: per placeholder, the earlier leaf that pushes and the piece it pushes.
 type Pushers = Vec<(u32, usize)>;
 
+/// Bit of a label that stands for another: the rest is its index among its chunk's
+/// placeholders, whose labels [`Ctx::labels`] gives per chunk.
+const PLACEHOLDER: u32 = 1 << 31;
+
+/// The label `lab` of a leaf of a chunk whose placeholders' labels are `resolved`.
+#[inline]
+pub(super) fn label_of(lab: u32, resolved: &[u32]) -> u32 {
+    if lab & PLACEHOLDER != 0 {
+        resolved[(lab & !PLACEHOLDER) as usize]
+    } else {
+        lab
+    }
+}
+
 impl Ctx<'_> {
     /// Region labels (feature + 1, or 0) per leaf. A boundary cell is labelled from its record;
     /// any other leaf takes the label its pusher pushes: the earlier leaf whose east or north
@@ -18,12 +32,16 @@ impl Ctx<'_> {
     /// In parallel over chunks of the Morton order: within a chunk labels are pushed along the
     /// links in order; a leaf whose pusher lies in an earlier chunk finds that pusher (the leaf
     /// west or south of its SW cell) and gets a placeholder naming it. The placeholders, a few
-    /// per chunk, are then resolved chunk after chunk, and substituted in parallel.
+    /// per chunk, are then resolved chunk after chunk; the fill substitutes them as it reads
+    /// the labels ([`label_of`]), instead of a pass over all of them here.
     ///
     /// The walk also does the count pass ([`Ctx::count_leaf`], as if there were no domain)
-    /// into `vbase`, and returns the chunks' totals.
-    pub(super) fn labels(&self, lab: &mut Vec<u32>, vbase: &mut Vec<u32>) -> Vec<[u32; 4]> {
-        const PLACEHOLDER: u32 = 1 << 31;
+    /// into `vbase`. Returns the chunks' totals and, per chunk, its placeholders' labels.
+    pub(super) fn labels(
+        &self,
+        lab: &mut Vec<u32>,
+        vbase: &mut Vec<u32>,
+    ) -> (Vec<[u32; 4]>, Vec<Vec<u32>>) {
         // Not pushed yet (no label, feature + 1 or placeholder, takes this value).
         const UNSET: u32 = u32::MAX;
         let n = self.leaves.len();
@@ -80,33 +98,30 @@ impl Ctx<'_> {
                 (table, t)
             })
             .unzip();
-        // Resolve the placeholders in chunk order: each names a leaf of an earlier chunk.
-        let mut resolved: Vec<Vec<u32>> = Vec::with_capacity(tables.len());
-        for table in &tables {
-            let r = table
-                .iter()
-                .map(|&(m, piece)| {
+        // What each pusher pushes, in parallel: a read far back in the labels (and for a cut
+        // cell a search of the records), so a cache miss or several each. A placeholder
+        // among them names one of the pusher's chunk's, with the chunk's index.
+        let pushed: Vec<Vec<(u32, u32)>> = tables
+            .par_iter()
+            .map(|table| {
+                let push = |&(m, piece): &(u32, usize)| {
                     let m = m as usize;
                     let v = Self::cut_piece(recs, self.leaves[m], piece).unwrap_or(lab[m]);
-                    if v & PLACEHOLDER != 0 {
-                        resolved[m / CHUNK][(v & !PLACEHOLDER) as usize]
-                    } else {
-                        v
-                    }
-                })
+                    ((m / CHUNK) as u32, v)
+                };
+                table.iter().map(push).collect()
+            })
+            .collect();
+        // Then the placeholders, in chunk order: each names one of an earlier chunk.
+        let mut resolved: Vec<Vec<u32>> = Vec::with_capacity(pushed.len());
+        for p in &pushed {
+            let r = p
+                .iter()
+                .map(|&(c, v)| label_of(v, &resolved[c as usize]))
                 .collect();
             resolved.push(r);
         }
-        lab.par_chunks_mut(CHUNK)
-            .zip(resolved.par_iter())
-            .for_each(|(labs, r)| {
-                for v in labs.iter_mut() {
-                    if *v & PLACEHOLDER != 0 {
-                        *v = r[(*v & !PLACEHOLDER) as usize];
-                    }
-                }
-            });
-        totals
+        (totals, resolved)
     }
 
     /// The earlier leaf that pushes leaf `i` its label, with the piece it pushes (0: its E

@@ -103,6 +103,10 @@ impl<'a> Records<'a> {
 
     /// The record of a unit leaf cut by a diagonal.
     fn cut_at(&self, leaf: Key) -> Option<&'a CellInfo> {
+        // Only unit cells have records: no search for a larger leaf.
+        if self.cells.first()?.key.level() != leaf.level() {
+            return None;
+        }
         let at = self.cells.binary_search_by_key(&leaf, |c| c.key).ok()?;
         Some(&self.cells[at]).filter(|c| c.diag != 0)
     }
@@ -365,7 +369,7 @@ impl Ctx<'_> {
         // Region labels along Morton order; the count pass runs in the same walk, as if there
         // were no domain.
         let mut vbase = std::mem::take(&mut scratch.vbase);
-        let mut totals = self.labels(&mut scratch.labels, &mut vbase);
+        let (mut totals, placeholders) = self.labels(&mut scratch.labels, &mut vbase);
         lap(&mut times.labels);
         let mut drops = Vec::new();
         if layout.domain().is_some() {
@@ -384,7 +388,7 @@ impl Ctx<'_> {
         }
         let mut plan = self.plan_from(vbase, totals, &drops)?;
         lap(&mut times.counts);
-        self.fill(layout, &mut plan, &mut scratch.labels, out);
+        self.fill(layout, &mut plan, &mut scratch.labels, &placeholders, out);
         lap(&mut times.fill);
         scratch.vbase = plan.into_vbase();
         Ok(times)
