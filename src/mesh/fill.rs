@@ -468,10 +468,11 @@ impl Ctx<'_> {
         }
     }
 
-    /// Fills the leaves `leaves` of one chunk (labels `labs`, from the chunk's first, with
-    /// their placeholders' labels; see [`label_of`]) into `out`, noting each one's first triangle in `firsts`. The leaves the domain acts at, few
-    /// (they follow its boundary), are filled apart; the runs between them, and the whole
-    /// chunk without a domain, as if there were none, so that such a run tests nothing.
+    /// Fills the leaves `leaves` of one chunk (labels `labs`, from the chunk's first, with the
+    /// labels of the chunk's placeholders; see [`label_of`]) into `out`, noting each one's
+    /// first triangle in `firsts`. The leaves the domain acts at, few (they follow its
+    /// boundary), are filled apart; the runs between them, and the whole chunk without a
+    /// domain, as if there were none, so that such a run tests nothing.
     #[inline]
     fn fill_chunk(
         &self,
@@ -502,13 +503,13 @@ impl Ctx<'_> {
         }
     }
 
-    /// Fills the leaves `run` (labels `labs` from the run's first, as in [`Ctx::fill_chunk`]), which the domain, if any,
-    /// leaves alone, as if there were none: with the domain's vertex bases the ranks are the
-    /// same. Such a leaf keeps all it owns. Of another owner it takes the SW corner (rank 0
-    /// either way) or, where that owner is coarser, a midpoint of its S or W side; such an
-    /// owner spans the leaf's N or E side, so it is the N or E neighbour, whose touching piece
-    /// is inside; being larger than a unit square, which alone the domain's boundary cuts, it
-    /// is wholly inside and keeps all it owns too.
+    /// Fills the leaves `run` (labels `labs` from the run's first, as in [`Ctx::fill_chunk`]),
+    /// which the domain, if any, leaves alone, as if there were none: with the domain's vertex
+    /// bases the ranks are the same. Such a leaf keeps all it owns. Of another owner it takes
+    /// the SW corner (rank 0 either way) or, where that owner is coarser, a midpoint of its S
+    /// or W side; such an owner spans the leaf's N or E side, so it is the N or E neighbour,
+    /// whose touching piece is inside; being larger than a unit square, which alone the
+    /// domain's boundary cuts, it is wholly inside and keeps all it owns too.
     #[inline]
     fn fill_run(
         &self,
