@@ -371,6 +371,13 @@ impl Key {
         Key((self.0 & !LEVEL_MASK) | (((i & 3) as u64) << Self::digit_shift(l)) | l as u64)
     }
 
+    /// Sibling `i` in Morton order (0 = SW, 1 = SE, 2 = NW, 3 = NE) of a non-root key.
+    #[inline]
+    pub(crate) const fn sibling_unchecked(self, i: u32) -> Key {
+        let shift = Self::digit_shift(self.level());
+        Key((self.0 & !(3 << shift)) | (((i & 3) as u64) << shift))
+    }
+
     /// The four children in Morton order (SW, SE, NW, NE); `None` at [`MAX_LEVEL`].
     pub fn children(self) -> Option<[Key; 4]> {
         if self.level() >= MAX_LEVEL {
@@ -685,6 +692,9 @@ mod tests {
                 prop_assert_eq!(k.y(), p.y() + cy * k.side());
                 prop_assert_eq!(p.child(i), Some(k));
                 prop_assert!(p.is_ancestor_of(k) && p.contains(k) && !k.contains(p));
+                for j in 0..4 {
+                    prop_assert_eq!(Some(k.sibling_unchecked(j)), p.child(j));
+                }
             }
             if let Some(cs) = k.children() {
                 for (i, c) in cs.iter().enumerate() {

@@ -127,19 +127,26 @@ fn link(
     if d == Dir::E && k.level() > 0 && k.child_index() & 1 == 0 {
         return i as u32 + 1;
     }
-    let Some(nb) = k.neighbour(d) else {
-        return NONE;
+    // North of a south child is its sibling (found without the general neighbour's
+    // arithmetic), which starts two places on when the sibling between is a leaf too (the
+    // common case): tried first.
+    let south = d == Dir::N && k.level() > 0 && k.child_index() & 2 == 0;
+    let (nb, common) = if south {
+        (k.sibling_unchecked(k.child_index() | 2), k.level() - 1)
+    } else {
+        let Some(nb) = k.neighbour(d) else {
+            return NONE;
+        };
+        (nb, k.common_level(nb))
     };
     let cell = nb.first_cell();
-    // North of a south child is its sibling two places on when the sibling between is a leaf
-    // too (the common case): tried first.
     let holds = |t: usize| {
         leaves.get(t).is_some_and(|&l| l <= cell) && leaves.get(t + 1).is_none_or(|&l| l > cell)
     };
-    if d == Dir::N && k.child_index() & 2 == 0 && holds(i + 2) {
+    if south && holds(i + 2) {
         i as u32 + 2
     } else {
-        let cursor = &mut cursors[k.common_level(nb) as usize];
+        let cursor = &mut cursors[common as usize];
         *cursor = gallop_forward(leaves, samples, i.max(*cursor), cell);
         *cursor as u32
     }
