@@ -114,10 +114,11 @@ impl LeafDomain {
         self.sides & (1 << side) != 0
     }
 
-    /// Whether the leaf and the leaves across its E and N sides are outside where they touch
-    /// it: without a record, such a leaf writes no triangle and no edge.
-    pub(crate) fn outside_with_e_and_n(&self) -> bool {
-        self.sides == 0 && self.across == 0
+    /// Whether the leaf, with its boundary record `cell`, writes no triangle and no edge: it
+    /// has no record, and it and the leaves across its E and N sides are outside where they
+    /// touch it.
+    pub(crate) fn emits_nothing(&self, cell: Option<&CellInfo>) -> bool {
+        cell.is_none() && self.sides == 0 && self.across == 0
     }
 
     /// Sixteen bits: sides in 0..4, cut in 4, slash in 5, across in 8..12.

@@ -191,10 +191,8 @@ impl Ctx<'_> {
         dom: Option<&LeafDomain>,
     ) -> (u32, u32) {
         let f = self.flags[i];
-        if let Some(d) = dom {
-            if cell.is_none() && d.outside_with_e_and_n() {
-                return (0, 0); // most of the leaves the domain acts at
-            }
+        if dom.is_some_and(|d| d.emits_nothing(cell)) {
+            return (0, 0); // most of the leaves the domain acts at
         }
         let copper_edges = cell.map_or(0, |c| pop(input_sides(c, f)) + (c.diag != 0) as u32);
         if let Some(d) = dom {
@@ -569,7 +567,7 @@ impl Ctx<'_> {
         out: &mut Out<'_>,
     ) {
         let d = self.leaf_domain(i);
-        if cell.is_none() && d.is_some_and(|d| d.outside_with_e_and_n()) {
+        if d.is_some_and(|d| d.emits_nothing(cell)) {
             // Outside, with its E and N neighbours: no triangle, no edge, only the vertices it
             // owns on the domain's boundary. Most of the leaves the domain acts at are such.
             self.own_vertices::<true>(i, sh.shift, out);
