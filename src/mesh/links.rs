@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use crate::error::Error;
 use crate::key::{Dir, Key, MAX_LEVEL};
 use crate::mesh::boundary::{E, N, S, W};
-use crate::mesh::{BORDER, CHUNK, FINER, NONE};
+use crate::mesh::{prefetch, BORDER, CHUNK, FINER, NONE};
 use crate::slices::{for_overwrite, reset};
 use crate::tree::{gallop_forward, samples};
 
@@ -54,6 +54,7 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
             let (mut ce, mut cn) = ([0usize; LEVELS], [0usize; LEVELS]);
             for (j, &k) in leaves[first..first + es.len()].iter().enumerate() {
                 let i = first + j;
+                prefetch(leaves, i + SEARCH_AHEAD);
                 let l = k.level();
                 let (e, n) = (
                     link(leaves, samples, i, k, Dir::E, &mut ce),
@@ -101,6 +102,12 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// How many leaves ahead of the walk the links pass fetches keys. A search that leaves the
+/// first window (one in six) probes keys up to a few hundred leaves on, which the walk's own
+/// stream has not brought in yet: fetched this far ahead they are in cache (1e7 board: the
+/// pass 0.93 of its time on one thread, 0.955 on two; 512 and 1024 did no better).
+const SEARCH_AHEAD: usize = 256;
 
 /// One search cursor per level of the quadrant a link crosses out of.
 const LEVELS: usize = MAX_LEVEL as usize;
