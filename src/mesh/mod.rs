@@ -367,15 +367,20 @@ impl Ctx<'_> {
         lap(&mut times.links);
 
         // Region labels along Morton order; the count pass runs in the same walk, as if there
-        // were no domain.
+        // were no domain. With a domain, which pieces of each leaf lie inside it is found
+        // beside them: a descent of its own, serial, that needs only the links.
         let mut vbase = std::mem::take(&mut scratch.vbase);
-        let (mut totals, placeholders) = self.labels(&mut scratch.labels, &mut vbase);
+        let this = &*self;
+        let ((mut totals, placeholders), sides) = rayon::join(
+            || this.labels(&mut scratch.labels, &mut vbase),
+            || (layout.domain().is_some()).then(|| domain_sides(this, layout, &mut scratch.dsides)),
+        );
         lap(&mut times.labels);
         let mut drops = Vec::new();
-        if layout.domain().is_some() {
-            // Which pieces of each leaf lie inside; then the counts corrected where the domain
-            // changes them, and the vertices of the chunks near its boundary numbered again.
-            let slow = domain_sides(self, layout, &mut scratch.dsides)?;
+        if let Some(slow) = sides {
+            // The counts corrected where the domain changes them, and the vertices of the
+            // chunks near its boundary numbered again.
+            let slow = slow?;
             let (mut dleaf, mut vused) = (
                 std::mem::take(&mut self.dleaf),
                 std::mem::take(&mut self.vused),
@@ -514,11 +519,12 @@ pub struct MeshTimes {
     pub records: f64,
     /// East and north links, finer and border flags.
     pub links: f64,
-    /// Region labels along Morton order, and the per-leaf
-    /// counts too (they need nothing the labels walk does not have).
+    /// Region labels along Morton order, and the per-leaf counts too (they need nothing the
+    /// labels walk does not have); with a domain, beside them, which pieces of each leaf lie
+    /// inside it.
     pub labels: f64,
-    /// With a domain: which pieces of each leaf and which vertices are inside it; and the
-    /// counts corrected where it changes them.
+    /// With a domain: which vertices are inside it, and the counts corrected where it changes
+    /// them.
     pub domain: f64,
     /// The prefix sums of the counts (and with a domain the numbering of the kept vertices).
     pub counts: f64,
