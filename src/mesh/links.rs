@@ -106,7 +106,7 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
 /// How many leaves ahead of the walk the links pass fetches keys. A search that leaves the
 /// first window (one in six) probes keys up to a few hundred leaves on, which the walk's own
 /// stream has not brought in yet: fetched this far ahead they are in cache (1e7 board: the
-/// pass 0.93 of its time on one thread, 0.955 on two; 512 and 1024 did no better).
+/// pass 0.93 of its time on one thread, 0.955 on two; 512 and 1024 were not clearly better).
 const SEARCH_AHEAD: usize = 256;
 
 /// One search cursor per level of the quadrant a link crosses out of.
