@@ -15,7 +15,7 @@ fn main() {
 /// fresh pages, even where the stage before has just freed as much. Serving buffers up to
 /// 32 MiB from the heap, and keeping up to 64 MiB of it free, lets a stage reuse what the one
 /// before freed. Measured in single runs (docs/BENCHMARKS.md, "Sixteenth sitting"): the 1e6
-/// board's pipeline took 0.94 of its time on two threads, TinyFPGA's 0.93 on one; the 1e7
+/// board's pipeline took 0.94 of its time on two threads, TinyFPGA's 0.95 on one; the 1e7
 /// board's peak memory rose 6 %. The library leaves its host's allocator alone.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 #[allow(unsafe_code)]

@@ -371,15 +371,14 @@ impl Ctx<'_> {
         // beside them: a descent of its own, serial, that needs only the links.
         let mut vbase = std::mem::take(&mut scratch.vbase);
         let this = &*self;
-        let ((mut totals, placeholders), sides) = match layout.domain() {
-            Some(_) => {
-                let (labelled, sides) = rayon::join(
-                    || this.labels(&mut scratch.labels, &mut vbase),
-                    || domain_sides(this, layout, &mut scratch.dsides),
-                );
-                (labelled, Some(sides))
-            }
-            None => (this.labels(&mut scratch.labels, &mut vbase), None),
+        let ((mut totals, placeholders), sides) = if layout.domain().is_some() {
+            let (labelled, sides) = rayon::join(
+                || this.labels(&mut scratch.labels, &mut vbase),
+                || domain_sides(this, layout, &mut scratch.dsides),
+            );
+            (labelled, Some(sides))
+        } else {
+            (this.labels(&mut scratch.labels, &mut vbase), None)
         };
         lap(&mut times.labels);
         let mut drops = Vec::new();
