@@ -1,6 +1,8 @@
 //! Buffers that parallel passes fill: every chunk of work writes its own slice of one output,
 //! sized in advance, so the result does not depend on the number of threads.
 
+use std::mem::MaybeUninit;
+
 use rayon::prelude::*;
 
 use crate::pages::advise_huge;
@@ -35,24 +37,56 @@ pub(crate) fn filled<T: Copy + Send + Sync>(n: usize, value: T) -> Vec<T> {
     v
 }
 
-/// `v` as `n` elements of unspecified value, for a pass that writes every element before it
-/// reads any: if `v`'s allocation is too small, a fresh one of `n` copies of `zero` (a value
-/// of all-zero bytes, so that they are the allocator's zeroed pages, not touched yet: the
-/// pass's writes are their first touch), advised onto huge pages; else the allocation it
-/// has, the old contents left as they are (no pass over them).
+/// `v` emptied, with room for `n` elements, and the slots for them, not initialised: for a
+/// pass that writes every element before anything reads it, chunk by chunk in parallel,
+/// and then says so by [`set_written`]. A buffer with too little room gets a fresh
+/// allocation, advised onto huge pages, whose pages the pass's writes touch first.
 ///
-/// `T` must be a primitive or an array of them: only for those does `vec!` ask the allocator
-/// for zeroed memory. For another type (even a newtype of `u64` such as `Key`) it writes every
-/// element on this thread, 4 KiB pages faulted in one by one before the huge-page advice: on
-/// the balance's leaves that made the balance 1.3× and the fill 2× slower (measured, dropped).
-pub(crate) fn for_overwrite<T: Copy>(v: &mut Vec<T>, n: usize, zero: T) {
+/// Not zeroed memory (`vec![0; n]`), whose clearing is free only on pages fresh from the
+/// kernel: where the allocator recycles memory freed by an earlier stage (as the binary's
+/// setting of it, or glibc's own rising mmap threshold, has it do), `calloc` clears it all
+/// first, on one thread, out of cache (the 1e6 board: 72 M of the pipeline's 1006 M
+/// instructions, see `docs/BENCHMARKS.md`).
+pub(crate) fn slots<T>(v: &mut Vec<T>, n: usize) -> &mut [MaybeUninit<T>] {
+    v.clear();
     if v.capacity() < n {
-        *v = vec![zero; n];
+        *v = Vec::with_capacity(n);
         advise_huge(v);
-    } else {
-        v.truncate(n);
-        v.resize(n, zero);
     }
+    &mut v.spare_capacity_mut()[..n]
+}
+
+/// `v` as the `n` elements [`slots`] handed out for it.
+///
+/// # Safety
+/// Every one of those `n` slots has been written since.
+#[allow(unsafe_code)]
+pub(crate) unsafe fn set_written<T>(v: &mut Vec<T>, n: usize) {
+    debug_assert!(n <= v.capacity());
+    // SAFETY: the caller's promise: the first `n` elements are initialised, and `slots`
+    // made room for them.
+    unsafe { v.set_len(n) }
+}
+
+/// The slots `s` holding `value` each, as values: for a part of [`slots`] that its pass reads
+/// as it writes it, filled while that part is in cache.
+#[allow(unsafe_code)]
+pub(crate) fn filled_slots<T: Copy>(s: &mut [MaybeUninit<T>], value: T) -> &mut [T] {
+    s.fill(MaybeUninit::new(value));
+    // SAFETY: every element was just written, and `MaybeUninit<T>` has `T`'s layout.
+    unsafe { &mut *(s as *mut [MaybeUninit<T>] as *mut [T]) }
+}
+
+/// Slots of arrays as arrays of slots, which the compiler writes better: written as one
+/// `MaybeUninit<[u32; 2]>`, a vertex's coordinates took the fill 34 more instructions a leaf
+/// (1e6 board, callgrind).
+#[allow(unsafe_code)]
+pub(crate) fn transposed<T, const N: usize>(
+    s: &mut [MaybeUninit<[T; N]>],
+) -> &mut [[MaybeUninit<T>; N]] {
+    // SAFETY: `MaybeUninit<[T; N]>` and `[MaybeUninit<T>; N]` have the same size, alignment
+    // and (uninitialised) contents, and the result borrows `s` mutably for as long as it lives.
+    unsafe { &mut *(s as *mut [MaybeUninit<[T; N]>] as *mut [[MaybeUninit<T>; N]]) }
 }
 
 /// What `each` hands out for every item, item after item, into `out` (in the allocation it
@@ -195,22 +229,22 @@ pub(crate) fn split_slices<'a, T>(mut buf: &'a mut [T], lens: &[usize]) -> Vec<&
 /// written instead of one per index plus the index arithmetic (the fill writes a hundred
 /// million of them; on the 1e6 board this saved 24 M of its 360 M instructions, callgrind).
 /// (`<[T]>::as_chunks_mut` does this safely from Rust 1.88, above the crate's minimum.)
-pub(crate) fn triples(v: &mut [u32]) -> &mut [[u32; 3]] {
+pub(crate) fn triples<T>(v: &mut [T]) -> &mut [[T; 3]] {
     grouped(v)
 }
 
 /// A flat buffer of index pairs (edges) as pairs, as [`triples`].
-pub(crate) fn pairs(v: &mut [u32]) -> &mut [[u32; 2]] {
+pub(crate) fn pairs<T>(v: &mut [T]) -> &mut [[T; 2]] {
     grouped(v)
 }
 
 /// `v` as groups of `N`, the last incomplete group (if any) left out.
 #[allow(unsafe_code)]
-fn grouped<const N: usize>(v: &mut [u32]) -> &mut [[u32; N]] {
+fn grouped<T, const N: usize>(v: &mut [T]) -> &mut [[T; N]] {
     let len = v.len() / N;
-    // SAFETY: `[u32; N]` has the size of `N` u32s and their alignment, the `len` groups lie
+    // SAFETY: `[T; N]` has the size of `N` `T`s and their alignment, the `len` groups lie
     // within `v`, and the result borrows `v` mutably for as long as it lives.
-    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<[u32; N]>(), len) }
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<[T; N]>(), len) }
 }
 
 /// Values per leaf in blocks of [`SPARSE_BLOCK`].
@@ -380,7 +414,51 @@ mod tests {
         assert_eq!(p, &[[1, 2], [30, 40], [50, 6]]);
         p[0][1] = 20;
         assert_eq!(v[2], 20);
-        assert!(triples(&mut []).is_empty());
+        assert!(triples::<u32>(&mut []).is_empty());
         assert!(pairs(&mut v[..1]).is_empty());
+    }
+
+    /// The slots are the first `n` of the allocation, fresh or kept (whatever it held), and
+    /// written they are the buffer; filled ones read as written.
+    #[test]
+    fn slots_written_become_the_buffer() {
+        for (mut v, n) in [
+            (Vec::new(), 5),
+            (vec![9u32; 8], 5),
+            (vec![9; 3], 6),
+            (vec![9; 4], 0),
+        ] {
+            let kept = v.capacity() >= n;
+            let ptr = v.as_ptr();
+            let s = slots(&mut v, n);
+            assert_eq!(s.len(), n);
+            let (a, b) = s.split_at_mut(n / 2);
+            for (i, x) in a.iter_mut().enumerate() {
+                x.write(i as u32);
+            }
+            assert!(filled_slots(b, 7).iter().all(|&x| x == 7));
+            // SAFETY: every slot was written, `a`'s one by one, `b`'s filled.
+            #[allow(unsafe_code)]
+            unsafe {
+                set_written(&mut v, n)
+            };
+            let want: Vec<u32> = (0..n as u32)
+                .map(|i| if i < n as u32 / 2 { i } else { 7 })
+                .collect();
+            assert_eq!(v, want);
+            if kept {
+                assert_eq!(v.as_ptr(), ptr, "the allocation it had");
+            }
+        }
+        let mut v = vec![[1u32, 2]; 2];
+        let s = transposed(slots(&mut v, 2));
+        s[0] = [MaybeUninit::new(3), MaybeUninit::new(4)];
+        s[1] = [MaybeUninit::new(5), MaybeUninit::new(6)];
+        // SAFETY: both slots were written.
+        #[allow(unsafe_code)]
+        unsafe {
+            set_written(&mut v, 2)
+        };
+        assert_eq!(v, [[3, 4], [5, 6]]);
     }
 }

@@ -9,6 +9,7 @@
 //! from that neighbour's slice base and the vertex's rank among the neighbour's (no searching).
 
 use std::borrow::Cow;
+use std::mem::MaybeUninit;
 use std::ops::Range;
 
 use rayon::prelude::*;
@@ -23,7 +24,7 @@ use crate::mesh::{
     CHUNK, FINER,
 };
 use crate::pages::release_front;
-use crate::slices::{for_overwrite, pairs, split_slices, triples};
+use crate::slices::{pairs, set_written, slots, split_slices, transposed, triples};
 
 /// Chunks per wave of the fill (a quarter of a million leaves): a wave's pages are given back
 /// once it is done, so the pages in flight are a megabyte or two per buffer.
@@ -395,22 +396,16 @@ impl Ctx<'_> {
             .chain(layout.features().iter().map(|f| f.material))
             .collect();
         mesh.size_log2 = layout.size_log2();
-        for_overwrite(&mut mesh.vertices, nv, [0; 2]);
-        for_overwrite(&mut mesh.triangles, 3 * nt, 0);
-        for_overwrite(&mut mesh.regions, nt, 0);
-        for_overwrite(&mut mesh.boundary_edges, 2 * nb, 0);
-        for_overwrite(&mut mesh.boundary_tags, nb, 0);
-        for_overwrite(&mut mesh.leaf_offsets, nl + 1, 0);
-        mesh.leaf_offsets[nl] = nt as u32;
-        let lens = |t: usize, scale: usize| -> Vec<usize> {
-            totals.iter().map(|x| x[t] as usize * scale).collect()
-        };
-        let vs = split_slices(&mut mesh.vertices, &lens(0, 1));
-        let ts = split_slices(triples(&mut mesh.triangles), &lens(1, 1));
-        let rs = split_slices(&mut mesh.regions, &lens(1, 1));
-        let bs = split_slices(pairs(&mut mesh.boundary_edges), &lens(2, 1));
-        let bt = split_slices(&mut mesh.boundary_tags, &lens(2, 1));
-        let ls = split_slices(&mut mesh.leaf_offsets[..nl], &lens(3, 1));
+        let lens = |t: usize| -> Vec<usize> { totals.iter().map(|x| x[t] as usize).collect() };
+        // Each chunk writes its slices of the outputs front to back, once (see `Out::finish`).
+        let vs = split_slices(transposed(slots(&mut mesh.vertices, nv)), &lens(0));
+        let ts = split_slices(triples(slots(&mut mesh.triangles, 3 * nt)), &lens(1));
+        let rs = split_slices(slots(&mut mesh.regions, nt), &lens(1));
+        let bs = split_slices(pairs(slots(&mut mesh.boundary_edges, 2 * nb)), &lens(2));
+        let bt = split_slices(slots(&mut mesh.boundary_tags, nb), &lens(2));
+        let (ls, last) = slots(&mut mesh.leaf_offsets, nl + 1).split_at_mut(nl);
+        last[0] = MaybeUninit::new(nt as u32);
+        let ls = split_slices(ls, &lens(3));
         let shift = MAX_LEVEL - layout.size_log2();
         let mut parts: Vec<_> = vs
             .into_iter()
@@ -449,6 +444,8 @@ impl Ctx<'_> {
                 };
                 let labs = (&labs[first..], &placeholders[ci][..]);
                 this.fill_chunk(leaves, labs, &sh, &mut out, &mut firsts);
+                out.finish();
+                firsts.ls[firsts.next..].fill(MaybeUninit::new(0));
             });
             let next = (w + 1) * WAVE * CHUNK;
             if next < n {
@@ -463,6 +460,18 @@ impl Ctx<'_> {
                     release_front(leaves, next);
                 }
             }
+        }
+        // SAFETY: the chunks' slices cover each output's slots but the last leaf offset's
+        // (written above), and each chunk wrote all of its slices (`Out::finish`, and the
+        // leaf offsets' rest after it).
+        #[allow(unsafe_code)]
+        unsafe {
+            set_written(&mut mesh.vertices, nv);
+            set_written(&mut mesh.triangles, 3 * nt);
+            set_written(&mut mesh.regions, nt);
+            set_written(&mut mesh.boundary_edges, 2 * nb);
+            set_written(&mut mesh.boundary_tags, nb);
+            set_written(&mut mesh.leaf_offsets, nl + 1);
         }
     }
 
@@ -796,11 +805,11 @@ impl Shared<'_> {
 
 /// A chunk's output slices and how far each is filled.
 struct Out<'a> {
-    vs: &'a mut [[u32; 2]],
-    ts: &'a mut [[u32; 3]],
-    rs: &'a mut [u32],
-    bs: &'a mut [[u32; 2]],
-    bt: &'a mut [u32],
+    vs: &'a mut [[MaybeUninit<u32>; 2]],
+    ts: &'a mut [[MaybeUninit<u32>; 3]],
+    rs: &'a mut [MaybeUninit<u32>],
+    bs: &'a mut [[MaybeUninit<u32>; 2]],
+    bt: &'a mut [MaybeUninit<u32>],
     nv: usize,
     nt: usize,
     nb: usize,
@@ -818,7 +827,7 @@ struct Own {
 
 /// Where a chunk's leaves that have triangles start among the triangles, in order.
 struct Firsts<'a> {
-    ls: &'a mut [u32],
+    ls: &'a mut [MaybeUninit<u32>],
     /// The chunk's first triangle.
     start: usize,
     /// The next slot of `ls`.
@@ -830,7 +839,7 @@ impl Firsts<'_> {
     #[inline]
     fn note(&mut self, before: usize, after: usize) {
         if after > before {
-            self.ls[self.next] = (self.start + before) as u32;
+            self.ls[self.next] = MaybeUninit::new((self.start + before) as u32);
             self.next += 1;
         }
     }
@@ -839,14 +848,18 @@ impl Firsts<'_> {
 impl Sink for Out<'_> {
     #[inline]
     fn tri(&mut self, a: u32, b: u32, c: u32, region: u32) {
-        self.ts[self.nt] = [a, b, c];
-        self.rs[self.nt] = region;
+        self.ts[self.nt] = [
+            MaybeUninit::new(a),
+            MaybeUninit::new(b),
+            MaybeUninit::new(c),
+        ];
+        self.rs[self.nt] = MaybeUninit::new(region);
         self.nt += 1;
     }
     #[inline]
     fn edge(&mut self, a: u32, b: u32, tag: u32) {
-        self.bs[self.nb] = [a, b];
-        self.bt[self.nb] = tag;
+        self.bs[self.nb] = [MaybeUninit::new(a), MaybeUninit::new(b)];
+        self.bt[self.nb] = MaybeUninit::new(tag);
         self.nb += 1;
     }
 }
@@ -856,15 +869,31 @@ impl Out<'_> {
     #[inline]
     fn tris<const K: usize>(&mut self, t: [[u32; 3]; K], region: u32) {
         let at = self.nt..self.nt + K;
-        self.ts[at.clone()].copy_from_slice(&t);
-        self.rs[at].fill(region);
+        for (d, [a, b, c]) in self.ts[at.clone()].iter_mut().zip(t) {
+            *d = [
+                MaybeUninit::new(a),
+                MaybeUninit::new(b),
+                MaybeUninit::new(c),
+            ];
+        }
+        self.rs[at].fill(MaybeUninit::new(region));
         self.nt += K;
     }
 
     #[inline]
     fn vertex(&mut self, x: u32, y: u32) {
-        self.vs[self.nv] = [x, y];
+        self.vs[self.nv] = [MaybeUninit::new(x), MaybeUninit::new(y)];
         self.nv += 1;
+    }
+
+    /// Writes zeros into what the chunk's leaves left of its slices: nothing, as the counts
+    /// are exact, but so every slot of the outputs is written whatever the counts say.
+    fn finish(&mut self) {
+        self.vs[self.nv..].fill([MaybeUninit::new(0); 2]);
+        self.ts[self.nt..].fill([MaybeUninit::new(0); 3]);
+        self.rs[self.nt..].fill(MaybeUninit::new(0));
+        self.bs[self.nb..].fill([MaybeUninit::new(0); 2]);
+        self.bt[self.nb..].fill(MaybeUninit::new(0));
     }
 }
 

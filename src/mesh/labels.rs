@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use crate::key::{Dir, Key};
 use crate::mesh::{prefetch, seed_labels, Ctx, Records, AHEAD, CHUNK};
-use crate::slices::for_overwrite;
+use crate::slices::{filled_slots, set_written, slots};
 
 /// A chunk's placeholders: per placeholder, the earlier leaf that pushes and the piece it pushes.
 type Pushers = Vec<(u32, usize)>;
@@ -46,16 +46,14 @@ impl Ctx<'_> {
         const UNSET: u32 = u32::MAX;
         let n = self.leaves.len();
         let recs = self.copper();
-        // The walk writes every label and every vertex base before reading it.
-        for_overwrite(lab, n, 0);
-        for_overwrite(vbase, n, 0);
-        let (tables, totals): (Vec<Pushers>, Vec<[u32; 4]>) = lab
+        // Each chunk fills its labels and vertex bases as it starts, in cache.
+        let (tables, totals): (Vec<Pushers>, Vec<[u32; 4]>) = slots(lab, n)
             .par_chunks_mut(CHUNK)
-            .zip(vbase.par_chunks_mut(CHUNK))
+            .zip(slots(vbase, n).par_chunks_mut(CHUNK))
             .enumerate()
             .map(|(ci, (labs, vb))| {
                 let first = ci * CHUNK;
-                labs.fill(UNSET);
+                let (labs, vb) = (filled_slots(labs, UNSET), filled_slots(vb, 0));
                 let mut table: Pushers = Vec::new();
                 let mut cursor = recs.cursor(self.leaves[first]);
                 let mut t = [0u32; 4];
@@ -98,6 +96,12 @@ impl Ctx<'_> {
                 (table, t)
             })
             .unzip();
+        // SAFETY: the chunks, which cover the `n` slots of each, filled theirs.
+        #[allow(unsafe_code)]
+        unsafe {
+            set_written(lab, n);
+            set_written(vbase, n);
+        }
         // What each pusher pushes, in parallel: a read far back in the labels (and for a cut
         // cell a search of the records), so a cache miss or several each. A placeholder
         // among them names one of the pusher's chunk's, with the chunk's index.

@@ -9,13 +9,15 @@
 //! (Deriving the links top-down from the parents' instead, each quadrant's found once, was
 //! measured slower: the searches are short already, and the time is in the memory traffic.)
 
+use std::mem::MaybeUninit;
+
 use rayon::prelude::*;
 
 use crate::error::Error;
 use crate::key::{Dir, Key, MAX_LEVEL};
 use crate::mesh::boundary::{E, N, S, W};
 use crate::mesh::{prefetch, BORDER, CHUNK, FINER, NONE};
-use crate::slices::{for_overwrite, reset};
+use crate::slices::{reset, set_written, slots};
 use crate::tree::{gallop_forward, samples};
 
 /// What the links pass finds, per leaf.
@@ -37,13 +39,11 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
     let n = leaves.len();
     let Links { east, north, flags } = into;
     // The walk writes every link (NONE at the border of Q); flags are ORed.
-    for_overwrite(east, n, 0);
-    for_overwrite(north, n, 0);
     reset(flags, n, 0);
     let samples = &samples(leaves);
-    let walked: Vec<(bool, Vec<(u32, u8)>)> = east
+    let walked: Vec<(bool, Vec<(u32, u8)>)> = slots(east, n)
         .par_chunks_mut(CHUNK)
-        .zip(north.par_chunks_mut(CHUNK))
+        .zip(slots(north, n).par_chunks_mut(CHUNK))
         .zip(flags.par_chunks_mut(CHUNK))
         .enumerate()
         .map(|(ci, ((es, ns), fs))| {
@@ -60,7 +60,7 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
                     link(leaves, samples, i, k, Dir::E, &mut ce),
                     link(leaves, samples, i, k, Dir::N, &mut cn),
                 );
-                (es[j], ns[j]) = (e, n);
+                (es[j], ns[j]) = (MaybeUninit::new(e), MaybeUninit::new(n));
                 // On the S or W border of Q: y or x 0, as Q's.
                 let mut own = 0u8;
                 if k.same_y(Key::ROOT) {
@@ -94,6 +94,12 @@ pub(super) fn links(leaves: &[Key], into: &mut Links) -> Result<(), Error> {
             (unbalanced, later)
         })
         .collect();
+    // SAFETY: the chunks, which cover the `n` slots of each, wrote every one of theirs.
+    #[allow(unsafe_code)]
+    unsafe {
+        set_written(east, n);
+        set_written(north, n);
+    }
     if walked.iter().any(|w| w.0) {
         return Err(Error::InvalidTree("the tree is not edge-balanced".into()));
     }
