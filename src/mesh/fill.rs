@@ -26,9 +26,11 @@ use crate::mesh::{
 use crate::pages::release_front;
 use crate::slices::{pairs, set_written, slots, split_slices, transposed, triples};
 
-/// Chunks per wave of the fill (a quarter of a million leaves): a wave's pages are given back
-/// once it is done, so the pages in flight are a megabyte or two per buffer.
-const WAVE: usize = 64;
+/// Chunks per wave of the fill (about a million leaves): a wave's pages are given back once it
+/// is done, so the pages in flight are a few megabytes per buffer. Between two waves the
+/// threads wait for each other and for the pages given back: on two threads, waves of a
+/// quarter as many took the fill 1.16 of this one's time (1e7 board; peak RSS 24 MB lower).
+const WAVE: usize = 256;
 
 /// A leaf's owned vertices, one bit each, in the order they are numbered: SW, S-mid, W-mid,
 /// centre, and on the border of Q the SE, NW and NE corners.
