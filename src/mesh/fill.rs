@@ -118,10 +118,6 @@ pub(super) struct Plan {
     vbase: Vec<u32>,
     totals: Vec<[u32; 4]>,
     toff: Vec<usize>,
-    nv: usize,
-    nt: usize,
-    nb: usize,
-    nl: usize,
 }
 
 impl Plan {
@@ -335,9 +331,7 @@ impl Ctx<'_> {
         }
         let col = |c: usize| totals.iter().map(|t| t[c]).collect::<Vec<u32>>();
         let (voff, nv) = offsets(&col(0));
-        let (toff, nt) = offsets(&col(1));
-        let nb = offsets(&col(2)).1;
-        let nl = offsets(&col(3)).1;
+        let toff = offsets(&col(1)).0;
         if nv >= u32::MAX as usize {
             return Err(Error::InvalidTree(
                 "too many vertices for u32 indices".into(),
@@ -367,10 +361,6 @@ impl Ctx<'_> {
             vbase,
             totals,
             toff,
-            nv,
-            nt,
-            nb,
-            nl,
         })
     }
 
@@ -392,22 +382,25 @@ impl Ctx<'_> {
     ) {
         let n = self.leaves.len();
         let (totals, toff) = (&plan.totals, &plan.toff);
-        let (nv, nt, nb, nl) = (plan.nv, plan.nt, plan.nb, plan.nl);
         // By label: 0 (no feature) first, then each feature's.
         let materials: Vec<u32> = std::iter::once(0)
             .chain(layout.features().iter().map(|f| f.material))
             .collect();
         mesh.size_log2 = layout.size_log2();
-        let lens = |t: usize| -> Vec<usize> { totals.iter().map(|x| x[t] as usize).collect() };
+        // Per chunk its owned vertices, triangles, boundary edges and leaves with triangles;
+        // the outputs' lengths are their sums, so the chunks' slices cover the outputs.
+        let col = |t: usize| -> Vec<usize> { totals.iter().map(|x| x[t] as usize).collect() };
+        let [lv, lt, lb, ll] = [0, 1, 2, 3].map(col);
+        let [nv, nt, nb, nl]: [usize; 4] = [&lv, &lt, &lb, &ll].map(|l| l.iter().sum());
         // Each chunk writes its slices of the outputs front to back, once (see `Out::finish`).
-        let vs = split_slices(transposed(slots(&mut mesh.vertices, nv)), &lens(0));
-        let ts = split_slices(triples(slots(&mut mesh.triangles, 3 * nt)), &lens(1));
-        let rs = split_slices(slots(&mut mesh.regions, nt), &lens(1));
-        let bs = split_slices(pairs(slots(&mut mesh.boundary_edges, 2 * nb)), &lens(2));
-        let bt = split_slices(slots(&mut mesh.boundary_tags, nb), &lens(2));
+        let vs = split_slices(transposed(slots(&mut mesh.vertices, nv)), &lv);
+        let ts = split_slices(triples(slots(&mut mesh.triangles, 3 * nt)), &lt);
+        let rs = split_slices(slots(&mut mesh.regions, nt), &lt);
+        let bs = split_slices(pairs(slots(&mut mesh.boundary_edges, 2 * nb)), &lb);
+        let bt = split_slices(slots(&mut mesh.boundary_tags, nb), &lb);
         let (ls, last) = slots(&mut mesh.leaf_offsets, nl + 1).split_at_mut(nl);
         last[0] = MaybeUninit::new(nt as u32);
-        let ls = split_slices(ls, &lens(3));
+        let ls = split_slices(ls, &ll);
         let shift = MAX_LEVEL - layout.size_log2();
         let mut parts: Vec<_> = vs
             .into_iter()
@@ -614,9 +607,9 @@ impl Ctx<'_> {
     }
 
     /// Leaf `i`'s vertices, each named by `mine(bit)` if the leaf owns it, else by
-    /// `theirs(owner, bit)`, with its bit in [`own`]. The owners are found through the east and north links (no searching): the SW
-    /// child of a finer east square links north to the NW child, which links north to the leaf
-    /// at the NE corner.
+    /// `theirs(owner, bit)`, with its bit in [`own`]. The owners are found through the east
+    /// and north links (no searching): the SW child of a finer east square links north to the
+    /// NW child, which links north to the leaf at the NE corner.
     #[inline(always)]
     pub(super) fn vertices_by<T>(
         &self,
