@@ -440,7 +440,7 @@ impl Ctx<'_> {
                 let labs = (&labs[first..], &placeholders[ci][..]);
                 this.fill_chunk(leaves, labs, &sh, &mut out, &mut firsts);
                 out.finish();
-                firsts.ls[firsts.next..].fill(MaybeUninit::new(0));
+                firsts.finish();
             });
             let next = (w + 1) * WAVE * CHUNK;
             if next < n {
@@ -457,8 +457,8 @@ impl Ctx<'_> {
             }
         }
         // SAFETY: the chunks' slices cover each output's slots but the last leaf offset's
-        // (written above), and each chunk wrote all of its slices (`Out::finish`, and the
-        // leaf offsets' rest after it).
+        // (written above), and each chunk wrote all of its slices (`Out::finish`,
+        // `Firsts::finish`).
         #[allow(unsafe_code)]
         unsafe {
             set_written(&mut mesh.vertices, nv);
@@ -837,6 +837,11 @@ impl Firsts<'_> {
             self.ls[self.next] = MaybeUninit::new((self.start + before) as u32);
             self.next += 1;
         }
+    }
+
+    /// Writes zeros into the slots the chunk's leaves left, as [`Out::finish`] does.
+    fn finish(&mut self) {
+        self.ls[self.next..].fill(MaybeUninit::new(0));
     }
 }
 
